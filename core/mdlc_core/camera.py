@@ -1,0 +1,119 @@
+"""Camera projection reproducing Cycles (intern/cycles/blender/camera.cpp).
+
+Raster coordinates: x in [0, width) from the left, y in [0, height) from the
+*bottom* (Blender's render-result row order); pixel (i, j) has its centre at
+(i + 0.5, j + 0.5).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .scene import Camera
+
+
+def _unit_columns(matrix: np.ndarray) -> np.ndarray:
+    """Camera-to-world with the scale removed, as Cycles does."""
+    m = np.array(matrix, dtype=np.float64)
+    for c in range(3):
+        n = np.linalg.norm(m[:3, c])
+        if n > 0:
+            m[:3, c] /= n
+    return m
+
+
+def viewplane(cam: Camera) -> tuple[float, float, float, float, float]:
+    """(left, right, bottom, top, tan_half_fov) of Cycles' viewplane.
+
+    For perspective cameras a viewplane point (sx, sy) maps to the camera-space
+    direction (sx * tan_half_fov, sy * tan_half_fov, -1); for orthographic
+    cameras to the origin (sx, sy, 0) and tan_half_fov is 1.
+    """
+    xratio = cam.width * cam.pixel_aspect_x
+    yratio = cam.height * cam.pixel_aspect_y
+    if cam.sensor_fit == "AUTO":
+        horizontal, sensor = xratio > yratio, cam.sensor_width
+    elif cam.sensor_fit == "HORIZONTAL":
+        horizontal, sensor = True, cam.sensor_width
+    else:
+        horizontal, sensor = False, cam.sensor_height
+    if horizontal:
+        aspect = xratio / yratio
+        xaspect, yaspect = aspect, 1.0
+    else:
+        aspect = yratio / xratio
+        xaspect, yaspect = 1.0, aspect
+    if cam.kind == "ORTHO":
+        xaspect = xaspect * cam.ortho_scale / (aspect * 2.0)
+        yaspect = yaspect * cam.ortho_scale / (aspect * 2.0)
+        aspect = cam.ortho_scale / 2.0
+        tan_half = 1.0
+    else:
+        # Cycles: fov = 2 atan(0.5 sensor / lens / aspect)
+        tan_half = 0.5 * sensor / cam.lens / aspect
+    dx = 2.0 * aspect * cam.shift_x
+    dy = 2.0 * aspect * cam.shift_y
+    return -xaspect + dx, xaspect + dx, -yaspect + dy, yaspect + dy, tan_half
+
+
+class CameraModel:
+    """Turns raster positions into world-space rays and back."""
+
+    def __init__(self, cam: Camera):
+        self.cam = cam
+        self.to_world = _unit_columns(cam.matrix)
+        self.to_camera = np.linalg.inv(self.to_world)
+        self.left, self.right, self.bottom, self.top, self.tan_half = viewplane(cam)
+
+    @property
+    def position(self) -> np.ndarray:
+        return self.to_world[:3, 3].copy()
+
+    @property
+    def forward(self) -> np.ndarray:
+        return -self.to_world[:3, 2]
+
+    def _screen(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        sx = self.left + (np.asarray(x, np.float64) / self.cam.width) * (self.right - self.left)
+        sy = self.bottom + (np.asarray(y, np.float64) / self.cam.height) * (self.top - self.bottom)
+        return sx, sy
+
+    def generate_rays(self, x: np.ndarray, y: np.ndarray):
+        """Rays through raster positions (float arrays, shape (N,)).
+
+        Returns origins (N, 3), unit directions (N, 3), both float64, and
+        tmax (N,): the distance to the far clip plane. Origins already sit on
+        the near clip plane, as in Cycles.
+        """
+        sx, sy = self._screen(x, y)
+        n = sx.shape[0]
+        rot = self.to_world[:3, :3]
+        if self.cam.kind == "ORTHO":
+            local = np.stack([sx, sy, np.zeros(n)], axis=1)
+            origins = local @ rot.T + self.to_world[:3, 3]
+            dirs = np.broadcast_to(self.forward, (n, 3)).copy()
+            origins += dirs * self.cam.clip_start
+            tmax = np.full(n, self.cam.clip_end - self.cam.clip_start)
+            return origins, dirs, tmax
+        local = np.stack([sx * self.tan_half, sy * self.tan_half, -np.ones(n)], axis=1)
+        inv_len = 1.0 / np.linalg.norm(local, axis=1)
+        dirs = (local * inv_len[:, None]) @ rot.T
+        z_inv = 1.0 / inv_len  # 1 / cos(angle to the view axis)
+        origins = self.to_world[:3, 3] + dirs * (self.cam.clip_start * z_inv)[:, None]
+        tmax = (self.cam.clip_end - self.cam.clip_start) * z_inv
+        return origins, dirs, tmax
+
+    def depth(self, points: np.ndarray) -> np.ndarray:
+        """Distance of world points along the view axis (Cycles' Depth pass)."""
+        return (np.asarray(points, np.float64) - self.position) @ self.forward
+
+    def project(self, points: np.ndarray) -> np.ndarray:
+        """World points (N, 3) to raster (x, y) from the bottom-left, (N, 2)."""
+        p = np.asarray(points, np.float64) @ self.to_camera[:3, :3].T + self.to_camera[:3, 3]
+        if self.cam.kind == "ORTHO":
+            sx, sy = p[:, 0], p[:, 1]
+        else:
+            sx = p[:, 0] / (-p[:, 2] * self.tan_half)
+            sy = p[:, 1] / (-p[:, 2] * self.tan_half)
+        x = (sx - self.left) / (self.right - self.left) * self.cam.width
+        y = (sy - self.bottom) / (self.top - self.bottom) * self.cam.height
+        return np.stack([x, y], axis=1)

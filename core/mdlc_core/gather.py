@@ -1,0 +1,114 @@
+"""Gather points: the first diffuse hit of each eye-ray sample.
+
+A pixel is discretised into `spp` eye rays over the filter footprint
+(importance-sampled, so each carries weight 1/spp). Rays that hit a surface
+become gather points; misses add the background outside the light sum.
+Later dimensions (lens, time, volume) extend this module with more arrays of
+the same length.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .camera import CameraModel
+from .geometry import Geometry
+from .materials import MaterialTable
+from .pixel_filter import PixelFilter
+from .sampling import stratified_square
+from .tracer import Tracer, offset_origins
+
+
+@dataclass
+class EyeSamples:
+    """All eye-ray samples of a block of pixels (length N = pixels x spp).
+
+    pixel: flat index into the render region (row-major, row 0 at the bottom).
+    weight: S_j, the filter weight (1/spp).
+    hit: bool; for hits: position, normal (shading, facing the eye),
+    geometric_normal (facing the eye), albedo, depth (view-axis distance),
+    holdout (bool).
+    """
+    pixel: np.ndarray
+    weight: np.ndarray
+    hit: np.ndarray
+    origin: np.ndarray
+    direction: np.ndarray
+    t: np.ndarray
+    position: np.ndarray
+    normal: np.ndarray
+    geometric_normal: np.ndarray
+    albedo: np.ndarray
+    depth: np.ndarray
+    holdout: np.ndarray
+    backface: np.ndarray
+
+
+def pixel_sample_positions(px: np.ndarray, py: np.ndarray, spp: int, filt: PixelFilter,
+                           seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Raster positions of `spp` samples in each pixel (px, py integer arrays
+    of raster pixel coordinates). Returns (x, y, sample_pixel_slot) with the
+    samples of a pixel adjacent, in pixel order."""
+    u = stratified_square(spp, seed)  # the same stratified pattern in every pixel...
+    n = len(px)
+    # ...decorrelated by a per-pixel toroidal shift (Cranley-Patterson rotation).
+    h = (px.astype(np.uint64) * np.uint64(73856093)) ^ (py.astype(np.uint64) * np.uint64(19349663))
+    shift = np.stack([(h % np.uint64(1024)).astype(np.float64) / 1024.0,
+                      ((h // np.uint64(1024)) % np.uint64(1024)).astype(np.float64) / 1024.0], 1)
+    uu = (u[None, :, :] + shift[:, None, :]) % 1.0
+    ox = filt.offsets(uu[..., 0].ravel())
+    oy = filt.offsets(uu[..., 1].ravel())
+    x = np.repeat(px.astype(np.float64) + 0.5, spp) + ox
+    y = np.repeat(py.astype(np.float64) + 0.5, spp) + oy
+    return x, y, np.repeat(np.arange(n), spp)
+
+
+def trace_eye_samples(camera: CameraModel, geometry: Geometry, materials: MaterialTable,
+                      tracer: Tracer, x: np.ndarray, y: np.ndarray, pixel: np.ndarray,
+                      weight: float) -> EyeSamples:
+    """Trace eye rays through raster positions and shade their first hits."""
+    o, d, tmax = camera.generate_rays(x, y)
+    tri, t, u, v = tracer.intersect(o, d, tmax)
+    hit = tri >= 0
+    n = len(x)
+    position = np.zeros((n, 3))
+    normal = np.zeros((n, 3))
+    gnormal = np.zeros((n, 3))
+    albedo = np.zeros((n, 3))
+    depth = np.full(n, np.inf)
+    holdout = np.zeros(n, bool)
+    backface = np.zeros(n, bool)
+    if hit.any():
+        th = tri[hit]
+        uh, vh = u[hit][:, None], v[hit][:, None]
+        w0 = 1.0 - uh - vh
+        p = o[hit] + d[hit] * t[hit][:, None]
+        cn = geometry.corner_normals[th].astype(np.float64)
+        ns = w0 * cn[:, 0] + uh * cn[:, 1] + vh * cn[:, 2]
+        ns /= np.maximum(np.linalg.norm(ns, axis=1, keepdims=True), 1e-30)
+        ng = geometry.geometric_normals[th]
+        # Two-sided shading, as Cycles: flip both normals towards the viewer.
+        back = np.einsum("ij,ij->i", ng, d[hit]) > 0
+        ng = np.where(back[:, None], -ng, ng)
+        ns = np.where(back[:, None], -ns, ns)
+        # Keep the shading normal in the visible hemisphere of the geometric one.
+        ns = np.where((np.einsum("ij,ij->i", ns, d[hit]) > 0)[:, None], ng, ns)
+        uvc = geometry.uvs[th].astype(np.float64)
+        uv = w0 * uvc[:, 0] + uh * uvc[:, 1] + vh * uvc[:, 2]
+        position[hit] = p
+        normal[hit] = ns
+        gnormal[hit] = ng
+        albedo[hit] = materials.albedo(geometry.tri_material[th], uv)
+        depth[hit] = camera.depth(p)
+        holdout[hit] = geometry.holdout_mask[th]
+        backface[hit] = back
+    return EyeSamples(pixel=pixel, weight=np.full(n, weight), hit=hit, origin=o, direction=d,
+                      t=np.where(hit, t, np.inf), position=position, normal=normal,
+                      geometric_normal=gnormal, albedo=albedo, depth=depth, holdout=holdout,
+                      backface=backface)
+
+
+def shadow_origins(samples: EyeSamples, sel: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """Shadow-ray origins for the gather points `sel`, off their surfaces."""
+    return offset_origins(samples.position[sel], samples.geometric_normal[sel], directions)

@@ -1,0 +1,194 @@
+"""Light points: every Blender light discretised into points, in Cycles' units.
+
+Three kinds (Lightcuts 2005): OMNI (isotropic points), ORIENTED (cosine
+emitters: area-light samples, true-sphere samples), DIRECTIONAL (sun). Each
+point carries RGB `intensity`:
+- OMNI: radiant intensity, W/sr.
+- ORIENTED: radiant intensity along `normal`, W/sr; it falls off as the
+  cosine to the normal (and the area light's spread, if any).
+- DIRECTIONAL: irradiance, W/m^2, on a surface facing `direction`.
+A point light of P watts has intensity P / (4 pi) (Cycles' `eval_fac`,
+intern/cycles/scene/light.cpp); an area light of P watts has radiance
+P / (pi A); a sun of strength S gives irradiance S facing it. Spot masks and
+spreads are per point, so a cluster of points stays a plain sum.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .sampling import concentric_disk, fibonacci_sphere, stable_seed, stratified_square, uniform_cone
+from .scene import Light
+
+OMNI, ORIENTED, DIRECTIONAL = 0, 1, 2
+NO_SPOT = -2.0  # spot_cos_half for points without a cone
+
+
+@dataclass
+class LightSampling:
+    """How many points each light becomes (per light; clamped to >= 1)."""
+    area: int = 64
+    sphere: int = 16
+    sun: int = 16
+    seed: int = 0
+
+
+@dataclass
+class LightPoints:
+    """N light points as parallel arrays.
+
+    kind (N,) int8; position (N, 3) (DIRECTIONAL: unit vector towards the
+    light); normal (N, 3) emission axis for ORIENTED, else 0; intensity (N, 3);
+    falloff_offset (N,) m^2 added to d^2 (soft-falloff point lights);
+    spot_cos_half, spot_smooth (N,) and spot_to_local (N, 3, 3), the light's
+    inverse linear transform (spot cone in local -Z); spread_tan, spread_norm
+    (N,) (spread_tan = inf: Lambertian); source (N,) index of the Light.
+    """
+    kind: np.ndarray
+    position: np.ndarray
+    normal: np.ndarray
+    intensity: np.ndarray
+    falloff_offset: np.ndarray
+    spot_cos_half: np.ndarray
+    spot_smooth: np.ndarray
+    spot_to_local: np.ndarray
+    spread_tan: np.ndarray
+    spread_norm: np.ndarray
+    source: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.kind)
+
+    @staticmethod
+    def concatenate(parts: list["LightPoints"]) -> "LightPoints":
+        if not parts:
+            return LightPoints(np.zeros(0, np.int8), np.zeros((0, 3)), np.zeros((0, 3)),
+                               np.zeros((0, 3)), np.zeros(0), np.zeros(0), np.zeros(0),
+                               np.zeros((0, 3, 3)), np.zeros(0), np.zeros(0),
+                               np.zeros(0, np.int64))
+        return LightPoints(*(np.concatenate([getattr(p, f) for p in parts])
+                             for f in LightPoints.__dataclass_fields__))
+
+
+def _points(kind, position, normal, intensity, source, light_to_world=None,
+            falloff_offset=0.0, spot=None, spread=None) -> LightPoints:
+    n = len(position)
+    cos_half, smooth = NO_SPOT, 0.0
+    to_local = np.broadcast_to(np.eye(3), (n, 3, 3))
+    if spot is not None:
+        cos_half, smooth = spot
+        to_local = np.broadcast_to(np.linalg.inv(light_to_world[:3, :3]), (n, 3, 3))
+    tan_h, norm = (np.inf, 0.0) if spread is None else spread
+    return LightPoints(
+        kind=np.full(n, kind, np.int8), position=np.asarray(position, np.float64),
+        normal=np.broadcast_to(normal, (n, 3)).astype(np.float64),
+        intensity=np.broadcast_to(intensity, (n, 3)).astype(np.float64),
+        falloff_offset=np.full(n, falloff_offset), spot_cos_half=np.full(n, cos_half),
+        spot_smooth=np.full(n, smooth), spot_to_local=np.array(to_local, np.float64),
+        spread_tan=np.full(n, tan_h), spread_norm=np.full(n, norm),
+        source=np.full(n, source, np.int64))
+
+
+def _axis(m: np.ndarray, c: int) -> np.ndarray:
+    return np.asarray(m, np.float64)[:3, c]
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)
+
+
+def spot_parameters(light: Light) -> tuple[float, float]:
+    """(cos_half, smooth) as Cycles: mask = smoothstep((z - cos_half) * smooth),
+    smooth = 1 / ((1 - cos_half) * blend); blend 0 gives a hard edge (inf)."""
+    cos_half = float(np.cos(light.spot_size * 0.5))
+    denom = (1.0 - cos_half) * light.spot_blend
+    return cos_half, (1.0 / denom if denom > 0 else np.inf)
+
+
+def spread_parameters(spread: float) -> tuple[float, float] | None:
+    """Cycles' area-light spread: factor max((tan_h - tan theta) * norm, 0)
+    with h = spread / 2; None when spread is 180 degrees (Lambertian)."""
+    if spread >= np.pi - 1e-6:
+        return None
+    half = max(0.5 * spread, 1e-4)
+    norm = 1.0 / (np.tan(half) - half) if half > 0.05 else 3.0 / half ** 3
+    return float(np.tan(half)), float(norm)
+
+
+def emitter_area(light: Light) -> float:
+    """Cycles' Light::area(): the area its power is spread over (m^2; sphere
+    4 pi r^2 or 4 for a point, the scaled shape for area lights, pi sin^2(h)
+    for a sun of half-angle h, else 1)."""
+    m = np.asarray(light.matrix, np.float64)
+    if light.kind in ("POINT", "SPOT"):
+        return 4.0 * np.pi * light.radius ** 2 if light.radius > 0 else 4.0
+    if light.kind == "AREA":
+        sy = light.size if light.shape in ("SQUARE", "DISK") else light.size_y
+        a = np.linalg.norm(m[:3, 0]) * light.size * np.linalg.norm(m[:3, 1]) * sy
+        return a * (np.pi / 4 if light.shape in ("DISK", "ELLIPSE") else 1.0)
+    half = 0.5 * light.angle
+    return np.pi * np.sin(half) ** 2 if half > 0 else 1.0
+
+
+def discretise_light(light: Light, index: int, sampling: LightSampling) -> LightPoints:
+    """Turn one Light into light points (see the module docstring for units)."""
+    rgb = np.asarray(light.color, np.float64) * light.power
+    if not light.normalize:
+        rgb = rgb * emitter_area(light)  # Cycles then skips the 1/area
+    m = np.asarray(light.matrix, np.float64)
+    centre = m[:3, 3]
+    seed = stable_seed(sampling.seed, light.name, index)
+    if light.kind in ("POINT", "SPOT"):
+        spot = spot_parameters(light) if light.kind == "SPOT" else None
+        intensity = rgb / (4.0 * np.pi)
+        r = float(light.radius)
+        if r <= 0.0:
+            return _points(OMNI, centre[None], np.zeros(3), intensity, index, m, spot=spot)
+        k = max(1, sampling.sphere)
+        dirs = fibonacci_sphere(k, seed)
+        if light.soft_falloff:
+            # Cycles' soft falloff: E = I / (d^2 + r^2). Points on the sphere with
+            # d^2 offset by 4 r^2 / 3 match it to second order in r / d.
+            return _points(OMNI, centre + r * dirs, np.zeros(3), intensity / k, index, m,
+                           falloff_offset=4.0 * r * r / 3.0, spot=spot)
+        # A true sphere of radiance I / (pi r^2): cosine emitters over its surface.
+        return _points(ORIENTED, centre + r * dirs, dirs, intensity * 4.0 / k, index, m, spot=spot)
+    if light.kind == "AREA":
+        k = max(1, sampling.area)
+        u_axis, v_axis = _axis(m, 0) * light.size, _axis(m, 1) * light.size_y
+        if light.shape in ("SQUARE", "DISK"):
+            v_axis = _axis(m, 1) * light.size
+        uv = stratified_square(k, seed)
+        if light.shape in ("DISK", "ELLIPSE"):
+            local = 0.5 * concentric_disk(uv)
+            area = np.pi / 4.0
+        else:
+            local = uv - 0.5
+            area = 1.0
+        area *= np.linalg.norm(u_axis) * np.linalg.norm(v_axis)
+        pos = centre + local[:, :1] * u_axis + local[:, 1:] * v_axis
+        normal = _unit(-_axis(m, 2))
+        # Radiance P / (pi A); each of k points carries L A / k along its normal.
+        return _points(ORIENTED, pos, normal, rgb / (np.pi * k), index, m,
+                       spread=spread_parameters(light.spread))
+    if light.kind == "SUN":
+        towards = _unit(_axis(m, 2))
+        half = 0.5 * float(light.angle)
+        k = max(1, sampling.sun) if half > 0 else 1
+        if half <= 0:
+            return _points(DIRECTIONAL, towards[None], np.zeros(3), rgb, index)
+        local = uniform_cone(k, np.cos(half), seed)
+        # Orthonormal frame around `towards`.
+        helper = np.array([1.0, 0, 0]) if abs(towards[0]) < 0.9 else np.array([0, 1.0, 0])
+        t1 = _unit(np.cross(towards, helper))
+        t2 = np.cross(towards, t1)
+        dirs = local[:, :1] * t1 + local[:, 1:2] * t2 + local[:, 2:] * towards
+        # Disc radiance S / (pi sin^2 h) over solid angle 2 pi (1 - cos h), split in k.
+        weight = 2.0 / (k * (1.0 + np.cos(half)))
+        return _points(DIRECTIONAL, dirs, np.zeros(3), rgb * weight, index)
+    raise ValueError(f"unknown light kind {light.kind!r}")
+
+
+def discretise_lights(lights: list[Light], sampling: LightSampling) -> LightPoints:
+    return LightPoints.concatenate([discretise_light(l, i, sampling) for i, l in enumerate(lights)])

@@ -1,0 +1,203 @@
+"""Top-level renderer: a Scene in, pass images out.
+
+The region is rendered in bands of rows; bands run in parallel on the
+thread pool (Embree and the numpy kernels release the GIL), and the caller's
+`on_band` callback runs on the calling thread between bands (Blender API
+calls are only safe there).
+
+Pass images are (H, W, C) float32 with row 0 at the bottom, scene-linear.
+"""
+from __future__ import annotations
+
+import time
+from concurrent.futures import FIRST_COMPLETED, wait
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import parallel
+from .camera import CameraModel
+from .emitters import emitted_radiance
+from .exact import shade_exact
+from .gather import pixel_sample_positions, trace_eye_samples
+from .geometry import build_geometry
+from .lights import LightSampling, discretise_lights
+from .materials import MaterialTable
+from .pixel_filter import PixelFilter
+from .scene import Scene
+from .tracer import Tracer
+
+BACKGROUND_DEPTH = 1.0e10  # Blender's Depth for rays that hit nothing
+
+
+class Cancelled(Exception):
+    """The caller asked the render to stop."""
+
+
+@dataclass
+class RenderSettings:
+    """pixel_samples: eye rays per pixel; filter_type/filter_width: Blender's
+    pixel filter (width in pixels); region: (x0, y0, x1, y1) raster pixels to
+    render (border), None for the full frame; band_pixels: pixels per band."""
+    pixel_samples: int = 16
+    filter_type: str = "BLACKMAN_HARRIS"
+    filter_width: float = 1.5
+    lights: LightSampling = field(default_factory=LightSampling)
+    region: tuple[int, int, int, int] | None = None
+    band_pixels: int = 2048
+    seed: int = 0
+
+
+@dataclass
+class RenderStats:
+    width: int = 0
+    height: int = 0
+    triangles: int = 0
+    dropped_triangles: int = 0
+    light_points: int = 0
+    gather_points: int = 0
+    eye_rays: int = 0
+    shadow_rays: int = 0
+    seconds: dict = field(default_factory=dict)
+    camera_inside: bool = False
+    warnings: list = field(default_factory=list)
+
+    def summary(self) -> str:
+        total = sum(self.seconds.values())
+        return (f"{self.width}x{self.height} px, {self.triangles:,} triangles, "
+                f"{self.light_points:,} light points, {self.gather_points:,} gather points, "
+                f"{self.shadow_rays / 1e6:.2f} M shadow rays, {total:.2f} s")
+
+
+@dataclass
+class RenderOutput:
+    combined: np.ndarray       # (H, W, 4) RGBA
+    depth: np.ndarray          # (H, W, 1) view-axis distance, metres
+    normal: np.ndarray         # (H, W, 3) world-space shading normal
+    diffuse_color: np.ndarray  # (H, W, 3) albedo
+    stats: RenderStats
+
+
+class Renderer:
+    """Prepares a scene once (geometry, tracer, light points), then renders."""
+
+    def __init__(self, scene: Scene, settings: RenderSettings):
+        t0 = time.perf_counter()
+        self.scene = scene
+        self.settings = settings
+        self.stats = RenderStats(width=scene.camera.width, height=scene.camera.height)
+        self.camera = CameraModel(scene.camera)
+        self.geometry = build_geometry(scene)
+        self.stats.triangles = self.geometry.triangle_count
+        self.stats.dropped_triangles = self.geometry.dropped_triangles
+        t1 = time.perf_counter()
+        g = self.geometry
+        self.tracer = Tracer(g.vertices, g.triangles, g.camera_mask, g.shadow_mask)
+        t2 = time.perf_counter()
+        self.materials = MaterialTable(scene)
+        self.lights = discretise_lights(scene.lights, settings.lights)
+        self.stats.light_points = len(self.lights)
+        self.filter = PixelFilter(settings.filter_type, settings.filter_width)
+        t3 = time.perf_counter()
+        self.stats.seconds.update(geometry=t1 - t0, bvh=t2 - t1, lights=t3 - t2)
+
+    def region(self) -> tuple[int, int, int, int]:
+        cam = self.scene.camera
+        if self.settings.region is None:
+            return 0, 0, cam.width, cam.height
+        x0, y0, x1, y1 = self.settings.region
+        return max(0, x0), max(0, y0), min(cam.width, x1), min(cam.height, y1)
+
+    def _band(self, px: np.ndarray, py: np.ndarray) -> dict:
+        """Render the pixels (px, py); returns per-pixel sums for the passes."""
+        spp = max(1, self.settings.pixel_samples)
+        x, y, slot = pixel_sample_positions(px, py, spp, self.filter, self.settings.seed)
+        s = trace_eye_samples(self.camera, self.geometry, self.materials, self.tracer,
+                              x, y, slot, 1.0 / spp)
+        lit = s.hit & ~s.holdout
+        coefficient = (s.weight / np.pi)[lit, None] * s.albedo[lit]
+        radiance = np.zeros((len(x), 3))
+        radiance[lit] = shade_exact(s.position[lit], s.normal[lit], s.geometric_normal[lit],
+                                    coefficient, self.lights, self.tracer)
+        direct = emitted_radiance(self.scene.lights, s.origin, s.direction, s.t)
+        radiance += direct * s.weight[:, None] * ~s.holdout[:, None]
+        n = len(px)
+
+        def per_pixel(values):
+            return np.stack([np.bincount(slot, weights=values[:, c], minlength=n)
+                             for c in range(values.shape[1])], axis=1)
+
+        w = s.weight[:, None]
+        hit = s.hit[:, None]
+        first = np.arange(n) * spp
+        return dict(
+            rgb=per_pixel(radiance),
+            coverage=per_pixel(w * (s.hit & ~s.holdout)[:, None]),
+            holdout=per_pixel(w * s.holdout[:, None]),
+            normal=per_pixel(w * hit * s.normal),
+            albedo=per_pixel(w * hit * s.albedo),
+            depth=np.where(s.hit[first], s.depth[first], BACKGROUND_DEPTH),
+            gather=int(lit.sum()), back=int((s.backface & s.hit).sum()),
+            hits=int(s.hit.sum()), rays=len(x))
+
+    def render(self, on_band=None, cancelled=None) -> RenderOutput:
+        """Render the region. on_band(fraction_done, output) is called on this
+        thread after each band; cancelled() -> True stops with Cancelled."""
+        t0 = time.perf_counter()
+        x0, y0, x1, y1 = self.region()
+        w, h = x1 - x0, y1 - y0
+        out = RenderOutput(combined=np.zeros((h, w, 4), np.float32),
+                           depth=np.full((h, w, 1), BACKGROUND_DEPTH, np.float32),
+                           normal=np.zeros((h, w, 3), np.float32),
+                           diffuse_color=np.zeros((h, w, 3), np.float32), stats=self.stats)
+        rows = max(1, self.settings.band_pixels // max(1, w))
+        bands = [(r, min(h, r + rows)) for r in range(0, h, rows)]
+        flat = dict(rgb=out.combined[..., :3].reshape(-1, 3), normal=out.normal.reshape(-1, 3),
+                    albedo=out.diffuse_color.reshape(-1, 3))
+        alpha = out.combined[..., 3].reshape(-1)
+        depth = out.depth.reshape(-1)
+        back = hits = 0
+
+        def job(band):
+            r0, r1 = band
+            py, px = np.mgrid[r0 + y0:r1 + y0, x0:x1]
+            return band, self._band(px.ravel(), py.ravel())
+
+        pending = set()
+        queue = list(bands)
+        done = 0
+        pool = parallel.band_pool()
+        while queue or pending:
+            while queue and len(pending) < parallel.THREADS + 1:
+                pending.add(pool.submit(job, queue.pop(0)))
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for f in finished:
+                (r0, r1), res = f.result()
+                sl = slice(r0 * w, r1 * w)
+                for key, arr in flat.items():
+                    arr[sl] = res[key]
+                cov = res["coverage"][:, 0]
+                alpha[sl] = cov if self.scene.film_transparent else 1.0 - res["holdout"][:, 0]
+                depth[sl] = res["depth"]
+                self.stats.gather_points += res["gather"]
+                self.stats.eye_rays += res["rays"]
+                back += res["back"]
+                hits += res["hits"]
+                done += r1 - r0
+            if cancelled is not None and cancelled():
+                for f in pending:
+                    f.cancel()
+                wait(pending)
+                raise Cancelled()
+            if on_band is not None:
+                on_band(done / max(1, h), out)
+        self.stats.shadow_rays = self.tracer.shadow_rays
+        self.stats.camera_inside = hits > 0 and back > 0.95 * self.stats.eye_rays
+        self.stats.seconds["shade"] = time.perf_counter() - t0
+        return out
+
+
+def render(scene: Scene, settings: RenderSettings | None = None, on_band=None,
+           cancelled=None) -> RenderOutput:
+    """Convenience: prepare and render in one call."""
+    return Renderer(scene, settings or RenderSettings()).render(on_band, cancelled)

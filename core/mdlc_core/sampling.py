@@ -1,0 +1,72 @@
+"""Deterministic point sets on the unit square, disk, sphere and cone.
+
+Every set is reproducible from (count, seed): re-rendering a frame gives the
+same image, and a scene change moves points only where its data changed.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+_GOLDEN = (1.0 + 5.0 ** 0.5) / 2.0
+
+
+def rng(seed: int) -> np.random.Generator:
+    return np.random.default_rng(np.uint64(seed) & np.uint64(0xFFFFFFFF))
+
+
+def stratified_square(count: int, seed: int) -> np.ndarray:
+    """`count` points in [0, 1)^2: jittered on a near-square grid (n x m >=
+    count strata, the first `count` in a shuffled order). Shape (count, 2)."""
+    nx = max(1, int(np.ceil(np.sqrt(count))))
+    ny = max(1, int(np.ceil(count / nx)))
+    g = rng(seed)
+    cells = np.stack(np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij"), -1).reshape(-1, 2)
+    if len(cells) > count:
+        cells = cells[np.sort(g.permutation(len(cells))[:count])]
+    jitter = g.random((count, 2))
+    return (cells + jitter) / np.array([nx, ny], np.float64)
+
+
+def concentric_disk(u: np.ndarray) -> np.ndarray:
+    """Shirley-Chiu map from [0,1)^2 to the unit disk (area preserving)."""
+    a = 2.0 * u - 1.0
+    x, y = a[:, 0], a[:, 1]
+    big_x = np.abs(x) > np.abs(y)
+    r = np.where(big_x, x, y)
+    safe_x = np.where(x == 0, 1.0, x)
+    safe_y = np.where(y == 0, 1.0, y)
+    phi = np.where(big_x, (np.pi / 4) * (y / safe_x), (np.pi / 2) - (np.pi / 4) * (x / safe_y))
+    r = np.where((x == 0) & (y == 0), 0.0, r)
+    return np.stack([r * np.cos(phi), r * np.sin(phi)], axis=1)
+
+
+def fibonacci_sphere(count: int, seed: int) -> np.ndarray:
+    """`count` near-uniform unit vectors (spherical Fibonacci lattice with a
+    seeded rotation). Shape (count, 3)."""
+    i = np.arange(count) + 0.5
+    z = 1.0 - 2.0 * i / count
+    r = np.sqrt(np.maximum(0.0, 1.0 - z * z))
+    phi = 2.0 * np.pi * (i / _GOLDEN + rng(seed).random())
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+
+
+def uniform_cone(count: int, cos_max: float, seed: int) -> np.ndarray:
+    """`count` directions uniformly (by solid angle, stratified) inside the cone
+    around +Z with half-angle acos(cos_max). Shape (count, 3)."""
+    u = stratified_square(count, seed)
+    d = concentric_disk(u)
+    r2 = np.sum(d * d, axis=1)
+    cos_t = 1.0 - r2 * (1.0 - cos_max)
+    sin_t = np.sqrt(np.maximum(0.0, 1.0 - cos_t * cos_t))
+    rr = np.sqrt(np.where(r2 > 0, r2, 1.0))
+    return np.stack([d[:, 0] / rr * sin_t, d[:, 1] / rr * sin_t, cos_t], axis=1)
+
+
+def stable_seed(*parts) -> int:
+    """A 32-bit seed from strings and numbers, stable across processes
+    (Python's hash() is salted per process)."""
+    h = 2166136261
+    for p in parts:
+        for byte in str(p).encode():
+            h = ((h ^ byte) * 16777619) & 0xFFFFFFFF
+    return h

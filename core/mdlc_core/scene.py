@@ -1,0 +1,158 @@
+"""Scene data model: plain numpy arrays, no Blender types.
+
+Conventions used throughout the core:
+- World space is Blender's: right-handed, +Z up, metres.
+- Colours are scene-linear RGB (Blender's working space, linear Rec.709).
+- Matrices are 4x4 float64, column vectors (p_world = M @ [p, 1]).
+- Light powers are in Blender's units (watts; sun: irradiance in W/m^2);
+  `mdlc_core.lights` turns them into light points.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class Mesh:
+    """A triangle mesh in object space, exported once however often instanced.
+
+    positions: (V, 3) float32 vertex positions.
+    triangles: (T, 3) int32 vertex indices.
+    corner_normals: (T, 3, 3) float32 shading normal at each triangle corner.
+    uvs: (T, 3, 2) float32 texture coordinates per corner, or None.
+    material_slots: (T,) int32 index into the instance's material table.
+    """
+    name: str
+    positions: np.ndarray
+    triangles: np.ndarray
+    corner_normals: np.ndarray
+    material_slots: np.ndarray
+    uvs: np.ndarray | None = None
+
+    @property
+    def triangle_count(self) -> int:
+        return int(self.triangles.shape[0])
+
+
+@dataclass
+class Instance:
+    """One placement of a mesh.
+
+    matrix: 4x4 object-to-world transform.
+    materials: (S,) int32 global material ids, one per material slot.
+    visible_camera / visible_shadow: Blender's ray-visibility flags.
+    holdout: eye rays hitting it give zero colour and zero alpha.
+    """
+    mesh: int
+    matrix: np.ndarray
+    materials: np.ndarray
+    name: str = ""
+    visible_camera: bool = True
+    visible_shadow: bool = True
+    holdout: bool = False
+
+
+@dataclass
+class Texture:
+    """An image texture: (H, W, 3) float32 scene-linear pixels, row 0 at the
+    bottom (Blender's convention), sampled with repeat and bilinear filtering
+    ('Linear' interpolation) or nearest ('Closest')."""
+    name: str
+    pixels: np.ndarray
+    interpolation: str = "Linear"
+
+
+@dataclass
+class Material:
+    """A diffuse (Lambertian) material.
+
+    base_color: linear RGB reflectance, multiplied by `texture` when set.
+    texture: index into Scene.textures, or -1.
+    """
+    name: str
+    base_color: np.ndarray = field(default_factory=lambda: np.full(3, 0.8, np.float32))
+    texture: int = -1
+
+
+@dataclass
+class Light:
+    """A Blender light in world space, before discretisation into points.
+
+    kind: 'POINT', 'SPOT', 'AREA' or 'SUN'.
+    color: linear RGB already multiplied by temperature tint and 2**exposure.
+    power: watts (POINT, SPOT, AREA) or irradiance W/m^2 (SUN).
+    matrix: 4x4 light-to-world transform; the light emits along local -Z.
+    radius: sphere radius for POINT/SPOT (metres).
+    spot_size: full cone angle (radians); spot_blend in [0, 1].
+    shape: 'SQUARE', 'RECTANGLE', 'DISK' or 'ELLIPSE'; size, size_y are full
+    extents in local units (before the matrix's scale).
+    angle: SUN angular diameter (radians).
+    spread: AREA emission spread (radians; pi is Lambertian).
+    normalize: Cycles' `normalize` (power independent of the light's size).
+    visible_camera: eye rays see the light's shape (area, sphere).
+    soft_falloff: Cycles' `use_soft_falloff` for POINT/SPOT with a radius.
+    """
+    name: str
+    kind: str
+    color: np.ndarray
+    power: float
+    matrix: np.ndarray
+    radius: float = 0.0
+    spot_size: float = np.pi / 4
+    spot_blend: float = 0.15
+    shape: str = "SQUARE"
+    size: float = 1.0
+    size_y: float = 1.0
+    angle: float = 0.0
+    spread: float = np.pi
+    normalize: bool = True
+    visible_camera: bool = True
+    soft_falloff: bool = True
+
+
+@dataclass
+class Camera:
+    """A camera reproducing Cycles' projection.
+
+    matrix: 4x4 camera-to-world; the camera looks down local -Z, +Y is up.
+    kind: 'PERSP' or 'ORTHO'.
+    lens, sensor_width, sensor_height: millimetres; sensor_fit 'AUTO',
+    'HORIZONTAL' or 'VERTICAL'; ortho_scale: world units across the fitted
+    side; shift_x, shift_y: fractions of the larger (fitted) view dimension.
+    width, height: full render resolution in pixels (after percentage);
+    pixel_aspect_x/y: Blender's pixel aspect.
+    clip_start, clip_end: metres along the view ray.
+    """
+    matrix: np.ndarray
+    width: int
+    height: int
+    kind: str = "PERSP"
+    lens: float = 50.0
+    sensor_width: float = 36.0
+    sensor_height: float = 24.0
+    sensor_fit: str = "AUTO"
+    ortho_scale: float = 6.0
+    shift_x: float = 0.0
+    shift_y: float = 0.0
+    pixel_aspect_x: float = 1.0
+    pixel_aspect_y: float = 1.0
+    clip_start: float = 0.1
+    clip_end: float = 1000.0
+
+
+@dataclass
+class Scene:
+    """Everything the core renders. Built by the Blender exporter or by tests."""
+    camera: Camera
+    meshes: list[Mesh] = field(default_factory=list)
+    instances: list[Instance] = field(default_factory=list)
+    materials: list[Material] = field(default_factory=list)
+    textures: list[Texture] = field(default_factory=list)
+    lights: list[Light] = field(default_factory=list)
+    film_transparent: bool = False
+
+    @property
+    def triangle_count(self) -> int:
+        return sum(self.meshes[i.mesh].triangle_count for i in self.instances)

@@ -1,0 +1,106 @@
+"""Batched ray queries on Embree (embreex), split across threads.
+
+All inputs are arrays of N rays: origins (N, 3), directions (N, 3) (unit
+length), tmax (N,) in metres. Embree has no tmin: callers move origins off
+surfaces with `offset_origins`.
+"""
+from __future__ import annotations
+
+import numpy as np
+from embreex import mesh_construction, rtcore_scene
+
+from .parallel import map_ranges
+
+MISS = -1
+RAY_EPSILON = 2e-5  # origin offset per unit of coordinate magnitude
+
+
+def offset_origins(points: np.ndarray, geometric_normals: np.ndarray,
+                   directions: np.ndarray) -> np.ndarray:
+    """Move ray origins off the surface they start on, to the side the ray
+    leaves by. The step scales with the coordinates' magnitude (float32
+    spacing) so it works for scenes of any size."""
+    scale = 1.0 + np.abs(points).max(axis=1, keepdims=True)
+    side = np.where(np.einsum("ij,ij->i", geometric_normals, directions) >= 0.0, 1.0, -1.0)
+    return points + geometric_normals * (side[:, None] * RAY_EPSILON * scale)
+
+
+class _EmbreeScene:
+    """One committed Embree scene over a subset of the world triangles."""
+
+    def __init__(self, vertices: np.ndarray, triangles: np.ndarray, tri_ids: np.ndarray):
+        self.tri_ids = tri_ids.astype(np.int64)
+        self.scene = rtcore_scene.EmbreeScene()
+        self.empty = len(tri_ids) == 0
+        if not self.empty:
+            self._mesh = mesh_construction.TriangleMesh(
+                self.scene, np.ascontiguousarray(vertices, np.float32),
+                np.ascontiguousarray(triangles[tri_ids], np.int32))
+
+    def intersect(self, o, d, tmax):
+        n = len(o)
+        prim = np.full(n, MISS, np.int64)
+        t = np.full(n, np.inf, np.float64)
+        u = np.zeros(n, np.float64)
+        v = np.zeros(n, np.float64)
+        if self.empty or n == 0:
+            return prim, t, u, v
+
+        def run(a, b):
+            info = self.scene.run(o[a:b], d[a:b], dists=tmax[a:b], output=1)
+            p = info["primID"].astype(np.int64)
+            hit = p >= 0
+            prim[a:b][hit] = self.tri_ids[p[hit]]
+            t[a:b][hit] = info["tfar"][hit]
+            u[a:b] = info["u"]
+            v[a:b] = info["v"]
+
+        map_ranges(run, n)
+        return prim, t, u, v
+
+    def occluded(self, o, d, tmax):
+        n = len(o)
+        out = np.zeros(n, bool)
+        if self.empty or n == 0:
+            return out
+
+        def run(a, b):
+            out[a:b] = self.scene.run(o[a:b], d[a:b], dists=tmax[a:b], query="OCCLUDED") != MISS
+
+        map_ranges(run, n)
+        return out
+
+
+class Tracer:
+    """Closest-hit queries for eye rays and occlusion queries for shadow rays.
+
+    vertices (V, 3) and triangles (T, 3) are world-space; camera_mask and
+    shadow_mask (T,) say which triangles each kind of ray can hit. When the
+    masks agree, one Embree scene serves both.
+    """
+
+    def __init__(self, vertices, triangles, camera_mask, shadow_mask):
+        ids = np.arange(len(triangles))
+        self.camera = _EmbreeScene(vertices, triangles, ids[camera_mask])
+        if np.array_equal(camera_mask, shadow_mask):
+            self.shadow = self.camera
+        else:
+            self.shadow = _EmbreeScene(vertices, triangles, ids[shadow_mask])
+        self.shadow_rays = 0
+        self.camera_rays = 0
+
+    @staticmethod
+    def _prepare(o, d, tmax):
+        return (np.ascontiguousarray(o, np.float32), np.ascontiguousarray(d, np.float32),
+                np.ascontiguousarray(np.minimum(tmax, 3.0e38), np.float32))
+
+    def intersect(self, origins, directions, tmax):
+        """Closest camera-visible hit: (triangle id or -1, t, u, v), where the
+        hit point is (1 - u - v) v0 + u v1 + v v2."""
+        self.camera_rays += len(origins)
+        return self.camera.intersect(*self._prepare(origins, directions, tmax))
+
+    def occluded(self, origins, directions, tmax):
+        """True where a shadow-casting triangle lies within (0, tmax)."""
+        self.shadow_rays += len(origins)
+        return self.shadow.occluded(*self._prepare(origins, directions, tmax))
