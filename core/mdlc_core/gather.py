@@ -1,8 +1,8 @@
 """Gather points: the first diffuse hit of each eye-ray sample.
 
-A pixel is discretised into `spp` eye rays over the filter footprint
-(importance-sampled, so each carries weight 1/spp). Rays that hit a surface
-become gather points; misses add the background outside the light sum.
+A pixel is discretised into `spp` eye rays stratified over its filter
+footprint, each weighted by the filter (weights sum to one per pixel). Rays
+that hit a surface become gather points; misses add the background outside the light sum.
 Later dimensions (lens, time, volume) extend this module with more arrays of
 the same length.
 """
@@ -17,15 +17,15 @@ from .geometry import Geometry
 from .materials import MaterialTable
 from .pixel_filter import PixelFilter
 from .sampling import stratified_square
-from .tracer import Tracer, offset_origins
+from .tracer import Tracer
 
 
 @dataclass
 class EyeSamples:
     """All eye-ray samples of a block of pixels (length N = pixels x spp).
 
-    pixel: flat index into the render region (row-major, row 0 at the bottom).
-    weight: S_j, the filter weight (1/spp).
+    pixel: index of the sample's pixel within the band.
+    weight: S_j, the normalised filter weight.
     hit: bool; for hits: position, normal (shading, facing the eye),
     geometric_normal (facing the eye), albedo, depth (view-axis distance),
     holdout (bool).
@@ -46,10 +46,11 @@ class EyeSamples:
 
 
 def pixel_sample_positions(px: np.ndarray, py: np.ndarray, spp: int, filt: PixelFilter,
-                           seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Raster positions of `spp` samples in each pixel (px, py integer arrays
-    of raster pixel coordinates). Returns (x, y, sample_pixel_slot) with the
-    samples of a pixel adjacent, in pixel order."""
+                           seed: int):
+    """Raster positions of `spp` samples over each pixel's filter footprint
+    (px, py: integer raster pixel coordinates). Returns (x, y, slot, weight):
+    slot is the index into px of the sample's pixel (samples of a pixel are
+    adjacent), weight the normalised filter weight S_j (sums to 1 per pixel)."""
     u = stratified_square(spp, seed)  # the same stratified pattern in every pixel...
     n = len(px)
     # ...decorrelated by a per-pixel toroidal shift (Cranley-Patterson rotation).
@@ -57,16 +58,18 @@ def pixel_sample_positions(px: np.ndarray, py: np.ndarray, spp: int, filt: Pixel
     shift = np.stack([(h % np.uint64(1024)).astype(np.float64) / 1024.0,
                       ((h // np.uint64(1024)) % np.uint64(1024)).astype(np.float64) / 1024.0], 1)
     uu = (u[None, :, :] + shift[:, None, :]) % 1.0
-    ox = filt.offsets(uu[..., 0].ravel())
-    oy = filt.offsets(uu[..., 1].ravel())
+    ox = (uu[..., 0].ravel() - 0.5) * filt.support
+    oy = (uu[..., 1].ravel() - 0.5) * filt.support
+    w = filt.weights(ox, oy).reshape(n, spp)
+    w = (w / np.maximum(w.sum(axis=1, keepdims=True), 1e-30)).ravel()
     x = np.repeat(px.astype(np.float64) + 0.5, spp) + ox
     y = np.repeat(py.astype(np.float64) + 0.5, spp) + oy
-    return x, y, np.repeat(np.arange(n), spp)
+    return x, y, np.repeat(np.arange(n), spp), w
 
 
 def trace_eye_samples(camera: CameraModel, geometry: Geometry, materials: MaterialTable,
                       tracer: Tracer, x: np.ndarray, y: np.ndarray, pixel: np.ndarray,
-                      weight: float) -> EyeSamples:
+                      weight: np.ndarray) -> EyeSamples:
     """Trace eye rays through raster positions and shade their first hits."""
     o, d, tmax = camera.generate_rays(x, y)
     tri, t, u, v = tracer.intersect(o, d, tmax)
@@ -103,12 +106,8 @@ def trace_eye_samples(camera: CameraModel, geometry: Geometry, materials: Materi
         depth[hit] = camera.depth(p)
         holdout[hit] = geometry.holdout_mask[th]
         backface[hit] = back
-    return EyeSamples(pixel=pixel, weight=np.full(n, weight), hit=hit, origin=o, direction=d,
+    return EyeSamples(pixel=pixel, weight=np.asarray(weight, np.float64), hit=hit,
+                      origin=o, direction=d,
                       t=np.where(hit, t, np.inf), position=position, normal=normal,
                       geometric_normal=gnormal, albedo=albedo, depth=depth, holdout=holdout,
                       backface=backface)
-
-
-def shadow_origins(samples: EyeSamples, sel: np.ndarray, directions: np.ndarray) -> np.ndarray:
-    """Shadow-ray origins for the gather points `sel`, off their surfaces."""
-    return offset_origins(samples.position[sel], samples.geometric_normal[sel], directions)

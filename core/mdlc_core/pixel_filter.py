@@ -1,12 +1,13 @@
-"""Pixel reconstruction filter, importance-sampled as Cycles does
-(intern/cycles/scene/film.cpp): a separable 1-D filter whose inverse CDF maps
-uniform numbers to offsets from the pixel centre, so every sample carries the
-same weight."""
+"""Pixel reconstruction filter with Cycles' shapes (intern/cycles/scene/film.cpp).
+
+Cycles importance-samples its filter; we use filter-weighted stratified
+samples over the whole footprint instead (same expected pixel value, far
+less noise on silhouettes, whose faint filter tails importance sampling
+rarely reaches). The 2-D filter is separable, f(x) f(y), as in Cycles.
+"""
 from __future__ import annotations
 
 import numpy as np
-
-_TABLE = 1024
 
 
 def blackman_harris(v: np.ndarray, width: float) -> np.ndarray:
@@ -16,32 +17,29 @@ def blackman_harris(v: np.ndarray, width: float) -> np.ndarray:
 
 
 class PixelFilter:
-    """kind: 'BLACKMAN_HARRIS', 'GAUSSIAN' or 'BOX'; width: Blender's filter_size
-    in pixels."""
+    """kind: 'BLACKMAN_HARRIS', 'GAUSSIAN' or 'BOX'; width: Blender's
+    filter_size in pixels. `support` is the footprint's full width in pixels."""
 
     def __init__(self, kind: str = "BLACKMAN_HARRIS", width: float = 1.5):
         self.kind = kind
-        self.width = float(width)
-        if kind == "BOX" or width <= 0:
-            self.support = max(self.width, 1e-6)
-            self._inverse = None
-            return
+        self.width = max(float(width), 1e-3)
         if kind == "BLACKMAN_HARRIS":
-            support = 2.0 * self.width  # Cycles doubles the width for this filter
-            func = lambda x: blackman_harris(x, support)
+            self.support = 2.0 * self.width  # Cycles doubles the width for this filter
+        elif kind == "GAUSSIAN":
+            self.support = 3.0 * self.width  # and triples it for the Gaussian
         else:
-            support = 3.0 * self.width  # Gaussian: Cycles uses a 3x support
-            func = lambda x: np.exp(-2.0 * (x * 6.0 / support) ** 2)
-        self.support = support
-        x = np.linspace(-support / 2, support / 2, 4 * _TABLE + 1)
-        f = np.maximum(func(x), 0.0)
-        cdf = np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]))])
-        cdf /= cdf[-1]
-        self._inverse = (cdf, x)
+            self.support = self.width
 
-    def offsets(self, u: np.ndarray) -> np.ndarray:
-        """Uniform numbers in [0, 1) to offsets in pixels from the centre."""
-        if self._inverse is None:
-            return (u - 0.5) * self.support
-        cdf, x = self._inverse
-        return np.interp(u, cdf, x)
+    def profile(self, x: np.ndarray) -> np.ndarray:
+        """1-D filter value at offsets x (pixels) inside the support."""
+        if self.kind == "BLACKMAN_HARRIS":
+            return np.maximum(blackman_harris(x, self.support), 0.0)
+        if self.kind == "GAUSSIAN":
+            return np.exp(-2.0 * (x * 6.0 / self.support) ** 2)
+        return np.ones_like(x)
+
+    def weights(self, ox: np.ndarray, oy: np.ndarray) -> np.ndarray:
+        """Separable filter value f(ox) f(oy) at offsets in pixels (0 outside)."""
+        half = self.support / 2
+        inside = (np.abs(ox) <= half) & (np.abs(oy) <= half)
+        return np.where(inside, self.profile(ox) * self.profile(oy), 0.0)

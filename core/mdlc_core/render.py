@@ -111,10 +111,10 @@ class Renderer:
     def _band(self, px: np.ndarray, py: np.ndarray) -> dict:
         """Render the pixels (px, py); returns per-pixel sums for the passes."""
         spp = max(1, self.settings.pixel_samples)
-        x, y, slot = pixel_sample_positions(px, py, spp, self.filter, self.settings.seed)
+        x, y, slot, weight = pixel_sample_positions(px, py, spp, self.filter, self.settings.seed)
         s = trace_eye_samples(self.camera, self.geometry, self.materials, self.tracer,
-                              x, y, slot, 1.0 / spp)
-        lit = s.hit & ~s.holdout
+                              x, y, slot, weight)
+        lit = s.hit & ~s.holdout & (s.weight > 0)
         coefficient = (s.weight / np.pi)[lit, None] * s.albedo[lit]
         radiance = np.zeros((len(x), 3))
         radiance[lit] = shade_exact(s.position[lit], s.normal[lit], s.geometric_normal[lit],

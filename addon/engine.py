@@ -1,0 +1,102 @@
+"""The MDLC RenderEngine: export, render with mdlc_core, write passes."""
+import time
+
+import bpy
+import mdlc_core
+from mdlc_core.lights import LightSampling
+
+from . import passes
+from .export import ExportError, export_scene
+
+#: The outcome of the last render in this session, for scripts and the CLI:
+#: {'error': str or None, 'warnings': [...], 'stats': RenderStats or None}.
+last_render = {"error": None, "warnings": [], "stats": None}
+
+
+def render_settings(scene, region) -> mdlc_core.RenderSettings:
+    s = scene.mdlc
+    r = scene.render
+    return mdlc_core.RenderSettings(
+        pixel_samples=s.pixel_samples, filter_type="BLACKMAN_HARRIS",
+        filter_width=r.filter_size, region=region, seed=s.seed,
+        lights=LightSampling(area=s.area_light_samples, sphere=s.sphere_light_samples,
+                             sun=s.sun_samples, seed=s.seed))
+
+
+class MDLCRenderEngine(bpy.types.RenderEngine):
+    bl_idname = "MDLC"
+    bl_label = "MDLC"
+    bl_use_preview = False
+    bl_use_postprocess = True
+    bl_use_eevee_viewport = True
+    bl_use_shading_nodes_custom = False
+
+    def render(self, depsgraph):
+        last_render.update(error=None, warnings=[], stats=None)
+        scene = depsgraph.scene
+        t0 = time.perf_counter()
+        timings = {}
+        try:
+            core_scene, region, report = export_scene(depsgraph, timings)
+        except ExportError as e:
+            self._fail(str(e))
+            return
+        for w in report.warnings:
+            self.report({"WARNING"}, w)
+        last_render["warnings"] = list(report.warnings)
+        self.update_stats("", "MDLC | Preparing scene")
+        renderer = mdlc_core.Renderer(core_scene, render_settings(scene, region))
+        renderer.stats.seconds["export"] = time.perf_counter() - t0
+        x0, y0, x1, y1 = renderer.region()
+        result = self.begin_result(x0, y0, x1 - x0, y1 - y0)
+        last_update = [time.perf_counter()]
+
+        def on_band(fraction, output):
+            self.update_progress(fraction)
+            self.update_stats("", f"MDLC | {int(100 * fraction)}% | "
+                                  f"{renderer.tracer.shadow_rays / 1e6:.1f} M shadow rays")
+            if time.perf_counter() - last_update[0] > 1.0:
+                passes.write_passes(result, output)
+                self.update_result(result)
+                last_update[0] = time.perf_counter()
+
+        try:
+            output = renderer.render(on_band=on_band, cancelled=self.test_break)
+        except mdlc_core.Cancelled:
+            self.end_result(result, cancel=True)
+            last_render["error"] = "cancelled"
+            return
+        except Exception as e:  # a bug: say so visibly instead of a black frame
+            self.end_result(result, cancel=True)
+            self._fail(f"MDLC failed: {type(e).__name__}: {e}")
+            raise
+        passes.write_passes(result, output)
+        self.end_result(result)
+        stats = output.stats
+        last_render["stats"] = stats
+        if stats.camera_inside:
+            msg = ("The camera sees only back faces: it is probably inside an object. "
+                   "Move the camera or hide the object from the camera")
+            self.report({"WARNING"}, msg)
+            last_render["warnings"].append(msg)
+        if stats.dropped_triangles:
+            self.report({"INFO"}, f"{stats.dropped_triangles} degenerate triangles "
+                                  "(zero area or NaN) were skipped")
+        self.update_stats("", f"MDLC | {stats.summary()}")
+        print(f"MDLC: {stats.summary()}")
+
+    def _fail(self, message: str):
+        last_render["error"] = message
+        self.report({"ERROR"}, message)
+        self.error_set(message)
+
+    def update_render_passes(self, scene=None, renderlayer=None):
+        passes.register_passes(self, scene, renderlayer)
+
+
+def register():
+    bpy.utils.register_class(MDLCRenderEngine)
+
+
+def unregister():
+    bpy.utils.unregister_class(MDLCRenderEngine)

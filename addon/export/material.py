@@ -1,0 +1,135 @@
+"""Blender materials -> diffuse mdlc_core.Material, with image textures.
+
+Read from the node tree: Principled BSDF 'Base Color' or Diffuse BSDF
+'Color', a constant or an Image Texture feeding it. Anything else falls back
+to the viewport colour with a warning. Missing images render magenta, as in
+Cycles.
+"""
+import numpy as np
+from mdlc_core.scene import Material, Texture
+from mdlc_core.textures import srgb_to_linear
+
+MISSING_TEXTURE = np.array([1.0, 0.0, 1.0], np.float32)
+_SHADERS = {"BSDF_PRINCIPLED": "Base Color", "BSDF_DIFFUSE": "Color"}
+_LINEAR_SPACES = {"Linear Rec.709", "Non-Color", "Linear", "Raw", "Linear CIE-XYZ E",
+                  "Scene Linear"}
+
+
+def _output_surface(tree):
+    outs = [n for n in tree.nodes if n.type == "OUTPUT_MATERIAL"]
+    for n in outs:
+        if n.is_active_output and n.target in ("ALL", "CYCLES"):
+            return n.inputs["Surface"]
+    return outs[0].inputs["Surface"] if outs else None
+
+
+def _linked_node(socket):
+    if not socket.is_linked:
+        return None
+    node = socket.links[0].from_node
+    while node.type == "REROUTE" and node.inputs[0].is_linked:
+        node = node.inputs[0].links[0].from_node
+    return node
+
+
+class MaterialExporter:
+    """Builds the scene's material and texture tables, each datablock once."""
+
+    def __init__(self, scene, report):
+        self.scene = scene
+        self.report = report
+        self._materials = {}
+        self._images = {}
+
+    def material_id(self, mat) -> int:
+        if mat is None:
+            return -1
+        key = mat.original.as_pointer() if mat.original else mat.as_pointer()
+        if key not in self._materials:
+            self._materials[key] = len(self.scene.materials)
+            self.scene.materials.append(self._convert(mat))
+        return self._materials[key]
+
+    def _convert(self, mat) -> Material:
+        fallback = Material(mat.name, np.array(mat.diffuse_color[:3], np.float32))
+        if not mat.use_nodes or mat.node_tree is None:
+            return fallback
+        surface = _output_surface(mat.node_tree)
+        shader = _linked_node(surface) if surface is not None else None
+        if shader is None:
+            return Material(mat.name, np.zeros(3, np.float32))  # no surface: black, as Cycles
+        if shader.type not in _SHADERS:
+            self.report.warn(f"Material '{mat.name}': the {shader.bl_label} shader is not "
+                             "supported yet; rendered as diffuse with its viewport colour")
+            return fallback
+        if shader.type == "BSDF_PRINCIPLED":
+            self._check_principled(mat, shader)
+        socket = shader.inputs[_SHADERS[shader.type]]
+        color = np.array(socket.default_value[:3], np.float32)
+        source = _linked_node(socket)
+        if source is None:
+            return Material(mat.name, color)
+        if source.type == "TEX_IMAGE":
+            return Material(mat.name, np.ones(3, np.float32), self._texture(mat, source))
+        if source.type == "RGB":
+            return Material(mat.name, np.array(source.outputs[0].default_value[:3], np.float32))
+        self.report.warn(f"Material '{mat.name}': a {source.bl_label} node drives "
+                         f"'{socket.name}'; MDLC uses the socket's own colour")
+        return Material(mat.name, color)
+
+    def _check_principled(self, mat, node):
+        metallic = node.inputs["Metallic"]
+        if metallic.is_linked or metallic.default_value > 0.0:
+            self.report.warn(f"Material '{mat.name}': metallic is not supported yet; "
+                             "rendered as diffuse")
+        trans = node.inputs["Transmission Weight"]
+        if trans.is_linked or trans.default_value > 0.0:
+            self.report.warn(f"Material '{mat.name}': transmission is not supported yet; "
+                             "rendered as diffuse")
+
+    def _texture(self, mat, node) -> int:
+        image = node.image
+        key = image.as_pointer() if image is not None else None
+        if key in self._images:
+            return self._images[key]
+        pixels = self._pixels(mat, image)
+        interpolation = "Closest" if node.interpolation == "Closest" else "Linear"
+        name = image.name if image is not None else "(none)"
+        self._images[key] = len(self.scene.textures)
+        self.scene.textures.append(Texture(name, pixels, interpolation))
+        return self._images[key]
+
+    def _pixels(self, mat, image) -> np.ndarray:
+        """(H, W, 3) scene-linear pixels, or a 1x1 magenta for a missing image."""
+        missing = MISSING_TEXTURE.reshape(1, 1, 3).copy()
+        if image is None:
+            self.report.warn(f"Material '{mat.name}': an Image Texture node has no image "
+                             "(rendered magenta)")
+            return missing
+        w, h = image.size[0], image.size[1]
+        if w == 0 or h == 0 or not image.has_data and not _load(image):
+            self.report.warn(f"Material '{mat.name}': image '{image.name}' could not be "
+                             f"loaded from '{image.filepath}' (rendered magenta)")
+            return missing
+        w, h = image.size[0], image.size[1]
+        ch = image.channels
+        buf = np.empty(w * h * ch, np.float32)
+        image.pixels.foreach_get(buf)
+        rgb = buf.reshape(h, w, ch)[..., :3]
+        if ch == 1:
+            rgb = np.repeat(buf.reshape(h, w, 1), 3, axis=2)
+        space = image.colorspace_settings.name
+        if not image.is_float and space == "sRGB":
+            rgb = srgb_to_linear(rgb)
+        elif space not in _LINEAR_SPACES and space != "sRGB":
+            self.report.warn(f"Image '{image.name}': colour space '{space}' is read as linear")
+        return np.ascontiguousarray(rgb, np.float32)
+
+
+def _load(image) -> bool:
+    try:
+        image.reload() if image.source == "FILE" else None
+        _ = image.pixels[0]
+    except Exception:
+        return False
+    return bool(image.has_data) and image.size[0] > 0

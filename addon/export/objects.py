@@ -1,0 +1,128 @@
+"""Depsgraph object instances -> meshes, instances and lights of one Scene.
+
+Each evaluated mesh is exported once, however many instances use it
+(keyed by the evaluated data's pointer). Render-disabled objects never reach
+the render depsgraph; camera/shadow ray visibility and holdout are kept per
+instance.
+"""
+import time
+
+import numpy as np
+from mdlc_core.scene import Instance, Scene
+
+from .camera import border_region, export_camera, render_size
+from .light import export_light
+from .material import MaterialExporter
+from .mesh import export_mesh
+from .report import ExportError, Report
+
+GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
+
+
+class _MeshCache:
+    def __init__(self, scene: Scene):
+        self.scene = scene
+        self.index = {}
+
+    def get(self, ob) -> int:
+        """Index of the object's evaluated mesh in scene.meshes (exported on
+        first use)."""
+        if ob.type == "MESH":
+            key = ob.data.as_pointer()
+            if key not in self.index:
+                self.index[key] = self._add(export_mesh(ob.data, ob.data.name))
+            return self.index[key]
+        key = ("to_mesh", ob.as_pointer())
+        if key not in self.index:
+            me = ob.to_mesh()
+            try:
+                self.index[key] = self._add(export_mesh(me, ob.name) if me else None)
+            finally:
+                ob.to_mesh_clear()
+        return self.index[key]
+
+    def _add(self, mesh) -> int:
+        if mesh is None or mesh.triangle_count == 0:
+            return -1
+        self.scene.meshes.append(mesh)
+        return len(self.scene.meshes) - 1
+
+
+def _check_mesh(mesh, name, report):
+    bad = ~np.isfinite(mesh.positions).all(axis=1)
+    if bad.any():
+        report.warn(f"Object '{name}': {int(bad.sum())} vertices have NaN or infinite "
+                    "coordinates; their triangles are skipped")
+
+
+def export_scene(depsgraph, timings: dict | None = None):
+    """Returns (Scene, region, Report). Raises ExportError for scenes that
+    cannot be rendered."""
+    t0 = time.perf_counter()
+    bscene = depsgraph.scene
+    report = Report()
+    width, height = render_size(bscene)
+    camera = export_camera(bscene, bscene.camera, width, height)
+    # Evaluated camera transform (animation, constraints, parenting).
+    cam_eval = bscene.camera.evaluated_get(depsgraph)
+    camera.matrix = np.array(cam_eval.matrix_world, np.float64)
+    scene = Scene(camera=camera, film_transparent=bool(bscene.render.film_transparent))
+    meshes = _MeshCache(scene)
+    materials = MaterialExporter(scene, report)
+    slot_cache = {}
+    t_mesh = 0.0
+    for inst in depsgraph.object_instances:
+        ob = inst.object
+        if ob.type in GEOMETRY_TYPES:
+            tm = time.perf_counter()
+            first = len(scene.meshes)
+            mesh_index = meshes.get(ob)
+            if len(scene.meshes) > first:
+                _check_mesh(scene.meshes[mesh_index], ob.name, report)
+            t_mesh += time.perf_counter() - tm
+            if mesh_index < 0:
+                continue
+            key = ob.as_pointer()
+            if key not in slot_cache:
+                slot_cache[key] = np.array(
+                    [materials.material_id(s.material) for s in ob.material_slots] or [-1],
+                    np.int32)
+            scene.instances.append(Instance(
+                mesh=mesh_index, matrix=np.array(inst.matrix_world, np.float64),
+                materials=slot_cache[key], name=ob.name,
+                visible_camera=bool(ob.visible_camera), visible_shadow=bool(ob.visible_shadow),
+                holdout=bool(ob.is_holdout)))
+        elif ob.type == "LIGHT":
+            light = export_light(ob, inst.matrix_world, report)
+            if light is not None:
+                scene.lights.append(light)
+    t1 = time.perf_counter()
+    if not scene.instances:
+        raise ExportError("Nothing to render: the scene has no visible geometry "
+                          "(check the objects' render visibility)")
+    if not scene.lights:
+        report.warn("The scene has no lights that emit: the image is black apart "
+                    "from visible light shapes. Add a light or give one some power")
+    _check_world(bscene, report)
+    if timings is not None:
+        timings.update(meshes=t_mesh, objects=t1 - t0 - t_mesh)
+    return scene, border_region(bscene, width, height), report
+
+
+def _check_world(bscene, report):
+    world = bscene.world
+    if world is None:
+        return
+    color = np.array(world.color[:3])
+    if world.use_nodes and world.node_tree is not None:
+        bg = next((n for n in world.node_tree.nodes if n.type == "BACKGROUND"), None)
+        if bg is not None:
+            strength = bg.inputs["Strength"].default_value
+            color = np.array(bg.inputs["Color"].default_value[:3]) * strength
+            if bg.inputs["Color"].is_linked or bg.inputs["Strength"].is_linked:
+                color = np.ones(3)
+        else:
+            color = np.zeros(3)
+    if np.any(color > 0):
+        report.warn("World lighting is not rendered by MDLC yet: the world is treated "
+                    "as black")

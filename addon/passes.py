@@ -1,0 +1,33 @@
+"""Render passes: which ones the engine writes, and writing them into
+Blender's render result (rows bottom-up, float32, flattened)."""
+import numpy as np
+
+# (Blender pass name, channels, channel ids, type, view-layer flag, output field)
+PASSES = (
+    ("Combined", 4, "RGBA", "COLOR", None, "combined"),
+    ("Depth", 1, "Z", "VALUE", "use_pass_z", "depth"),
+    ("Normal", 3, "XYZ", "VECTOR", "use_pass_normal", "normal"),
+    ("DiffCol", 3, "RGB", "COLOR", "use_pass_diffuse_color", "diffuse_color"),
+)
+
+
+def register_passes(engine, scene, view_layer):
+    for name, channels, ids, kind, flag, _ in PASSES:
+        if flag is None or getattr(view_layer, flag):
+            engine.register_pass(scene, view_layer, name, channels, ids, kind)
+
+
+def write_passes(result, output):
+    """Copy every pass present in the result's first layer from the core's
+    RenderOutput."""
+    layer = result.layers[0]
+    for name, channels, _, _, _, field in PASSES:
+        p = layer.passes.find_by_name(name, "") if hasattr(layer.passes, "find_by_name") else None
+        if p is None:
+            p = next((q for q in layer.passes if q.name == name), None)
+        if p is None:
+            continue
+        data = np.ascontiguousarray(getattr(output, field), np.float32).reshape(-1)
+        if data.size != len(p.rect) * channels:
+            raise RuntimeError(f"pass {name}: {data.size} values for {len(p.rect)} pixels")
+        p.rect.foreach_set(np.nan_to_num(data, nan=0.0, posinf=0.0, neginf=0.0))

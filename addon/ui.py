@@ -1,0 +1,83 @@
+"""Panels: MDLC's own settings, plus Blender's generic panels opened to the
+engine (format, output, colour management, light and material settings)."""
+import bpy
+
+ENGINE = "MDLC"
+# Blender panels that make sense for any engine, shown for MDLC too.
+_BORROWED_ENGINE = "BLENDER_RENDER"
+_SKIP = ("EEVEE", "eevee", "workbench", "WORKBENCH")
+
+
+class MDLC_PT_sampling(bpy.types.Panel):
+    bl_label = "Sampling"
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
+    bl_context = "render"
+    COMPAT_ENGINES = {ENGINE}
+
+    @classmethod
+    def poll(cls, context):
+        return context.engine == ENGINE
+
+    def draw(self, context):
+        s = context.scene.mdlc
+        layout = self.layout
+        layout.use_property_split = True
+        layout.prop(s, "method")
+        layout.prop(s, "pixel_samples")
+        col = layout.column(heading="Light Points")
+        col.prop(s, "area_light_samples", text="Area")
+        col.prop(s, "sphere_light_samples", text="Sphere")
+        col.prop(s, "sun_samples", text="Sun")
+        layout.prop(s, "seed")
+        layout.prop(context.scene.render, "filter_size", text="Filter Width")
+
+
+class MDLC_PT_passes(bpy.types.Panel):
+    bl_label = "Passes"
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
+    bl_context = "view_layer"
+    COMPAT_ENGINES = {ENGINE}
+
+    @classmethod
+    def poll(cls, context):
+        return context.engine == ENGINE
+
+    def draw(self, context):
+        vl = context.view_layer
+        layout = self.layout
+        layout.use_property_split = True
+        col = layout.column(heading="Data")
+        col.prop(vl, "use_pass_combined")
+        col.prop(vl, "use_pass_z")
+        col.prop(vl, "use_pass_normal")
+        col = layout.column(heading="Light")
+        col.prop(vl, "use_pass_diffuse_color", text="Diffuse Color")
+
+
+_classes = (MDLC_PT_sampling, MDLC_PT_passes)
+
+
+def _borrowed_panels():
+    for name in dir(bpy.types):
+        if any(s in name for s in _SKIP):
+            continue
+        cls = getattr(bpy.types, name)
+        engines = getattr(cls, "COMPAT_ENGINES", None)
+        if isinstance(engines, set) and _BORROWED_ENGINE in engines:
+            yield cls
+
+
+def register():
+    for c in _classes:
+        bpy.utils.register_class(c)
+    for p in _borrowed_panels():
+        p.COMPAT_ENGINES.add(ENGINE)
+
+
+def unregister():
+    for p in _borrowed_panels():
+        p.COMPAT_ENGINES.discard(ENGINE)
+    for c in reversed(_classes):
+        bpy.utils.unregister_class(c)

@@ -1,0 +1,151 @@
+"""Helpers for tests that run bpy in-process: factory scenes, renders with
+MDLC or Cycles into multilayer EXR files, and image comparisons.
+
+Pass arrays returned here are (H, W, C) float32 with row 0 at the bottom,
+like Blender's render result.
+"""
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+
+import numpy as np
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SHARED_SCENES = os.path.join(os.path.dirname(REPO), "shared", "scenes")
+
+import bpy  # noqa: E402
+
+_registered = False
+
+
+def ensure_addon():
+    """Register the add-on from this checkout once per process."""
+    global _registered
+    if not _registered:
+        if REPO not in sys.path:
+            sys.path.insert(0, REPO)
+        import addon
+        addon.register()
+        _registered = True
+
+
+def factory_scene(resolution=(96, 54)):
+    """Factory startup scene, world black, at a test resolution."""
+    ensure_addon()
+    bpy.ops.wm.read_factory_settings(use_empty=False)
+    scene = bpy.context.scene
+    set_black_world(scene)
+    scene.render.resolution_x, scene.render.resolution_y = resolution
+    scene.render.resolution_percentage = 100
+    return scene
+
+
+def open_blend(path, resolution=None):
+    ensure_addon()
+    bpy.ops.wm.open_mainfile(filepath=path)
+    scene = bpy.context.scene
+    if resolution is not None:
+        scene.render.resolution_x, scene.render.resolution_y = resolution
+        scene.render.resolution_percentage = 100
+    return scene
+
+
+def set_black_world(scene):
+    world = scene.world or bpy.data.worlds.new("World")
+    scene.world = world
+    world.color = (0, 0, 0)
+    if world.node_tree is not None:
+        for n in world.node_tree.nodes:
+            if n.type == "BACKGROUND":
+                n.inputs["Color"].default_value = (0, 0, 0, 1)
+                n.inputs["Strength"].default_value = 0.0
+
+
+def read_exr(path) -> dict:
+    """Passes of a Blender multilayer EXR: {'Combined': (H,W,4), 'Depth': (H,W,1), ...}."""
+    import OpenEXR
+    out = {}
+    with OpenEXR.File(path, separate_channels=True) as f:
+        for part in f.parts:
+            chans = {}
+            for name, ch in part.channels.items():
+                bits = name.split(".")
+                chans.setdefault(bits[-2], {})[bits[-1]] = ch.pixels
+            for pname, comps in chans.items():
+                order = [c for c in "RGBAXYZ" if c in comps] or sorted(comps)
+                arr = np.stack([comps[c] for c in order], axis=-1).astype(np.float32)
+                out[pname] = arr[::-1].copy()  # EXR rows are top-down
+    return out
+
+
+def render_to_passes(scene) -> dict:
+    """Render the scene's current engine to a temporary multilayer EXR and
+    read every pass back."""
+    scene.render.image_settings.media_type = "MULTI_LAYER_IMAGE"
+    scene.render.image_settings.color_depth = "32"
+    fd, path = tempfile.mkstemp(suffix=".exr")
+    os.close(fd)
+    scene.render.filepath = path
+    scene.render.use_file_extension = False
+    try:
+        bpy.ops.render.render(write_still=True, scene=scene.name)
+        if os.path.getsize(path) == 0:
+            raise RuntimeError("the render wrote no image")
+        return read_exr(path)
+    finally:
+        os.remove(path)
+
+
+def render_mdlc(scene, pixel_samples=16, **settings) -> dict:
+    scene.render.engine = "MDLC"
+    scene.mdlc.pixel_samples = pixel_samples
+    for k, v in settings.items():
+        setattr(scene.mdlc, k, v)
+    return render_to_passes(scene)
+
+
+def render_cycles(scene, samples=256, seed=0) -> dict:
+    """Cycles on the CPU, direct light only, fixed seed, no denoising or
+    adaptive sampling, same pixel filter as the scene."""
+    scene.render.engine = "CYCLES"
+    c = scene.cycles
+    c.device = "CPU"
+    c.samples = samples
+    c.use_adaptive_sampling = False
+    c.use_denoising = False
+    c.seed = seed
+    c.max_bounces = 0
+    c.sample_clamp_direct = 0.0
+    c.sample_clamp_indirect = 0.0
+    c.use_light_tree = True
+    scene.render.threads_mode = "AUTO"
+    return render_to_passes(scene)
+
+
+def relative_error(ours: np.ndarray, ref: np.ndarray, floor: float = 0.01) -> float:
+    """Mean absolute relative error of RGB over pixels whose reference
+    radiance (mean of RGB) is above `floor` x the image mean."""
+    a = ours[..., :3].astype(np.float64).mean(axis=-1)
+    b = ref[..., :3].astype(np.float64).mean(axis=-1)
+    mask = b > floor * b.mean()
+    if not mask.any():
+        raise ValueError("reference image is black")
+    return float(np.mean(np.abs(a[mask] - b[mask]) / b[mask]))
+
+
+def diffuse_materials(scene=None, specular=0.0):
+    """Make every Principled BSDF purely diffuse (no specular layer), the
+    material model MDLC renders."""
+    for mat in bpy.data.materials:
+        if mat.node_tree is None:
+            continue
+        for n in mat.node_tree.nodes:
+            if n.type == "BSDF_PRINCIPLED":
+                n.inputs["Specular IOR Level"].default_value = specular
+                n.inputs["Metallic"].default_value = 0.0
+                n.inputs["Roughness"].default_value = 1.0
+                n.inputs["Coat Weight"].default_value = 0.0
+                n.inputs["Sheen Weight"].default_value = 0.0
+                n.inputs["Transmission Weight"].default_value = 0.0
