@@ -48,7 +48,8 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
         renderer = mdlc_core.Renderer(core_scene, render_settings(scene, region))
         renderer.stats.seconds["export"] = time.perf_counter() - t0
         x0, y0, x1, y1 = renderer.region()
-        result = self.begin_result(x0, y0, x1 - x0, y1 - y0)
+        # Blender's render result already covers just the border: (0, 0) is its corner.
+        result = self.begin_result(0, 0, x1 - x0, y1 - y0)
         last_update = [time.perf_counter()]
 
         def on_band(fraction, output):

@@ -149,3 +149,29 @@ def diffuse_materials(scene=None, specular=0.0):
                 n.inputs["Coat Weight"].default_value = 0.0
                 n.inputs["Sheen Weight"].default_value = 0.0
                 n.inputs["Transmission Weight"].default_value = 0.0
+
+
+def replace_with_principled():
+    """Give every material a Principled BSDF of its viewport colour (scenes
+    saved for other engines, e.g. appleseed, render black in Cycles) and
+    give material-less meshes a default one."""
+    for mat in bpy.data.materials:
+        mat.use_nodes = True
+        nodes = mat.node_tree.nodes
+        has = any(n.type == "BSDF_PRINCIPLED" for n in nodes) and any(
+            n.type == "OUTPUT_MATERIAL" and n.inputs["Surface"].is_linked for n in nodes)
+        if has:
+            continue
+        nodes.clear()
+        out = nodes.new("ShaderNodeOutputMaterial")
+        bsdf = nodes.new("ShaderNodeBsdfPrincipled")
+        bsdf.inputs["Base Color"].default_value = (*mat.diffuse_color[:3], 1.0)
+        mat.node_tree.links.new(bsdf.outputs["BSDF"], out.inputs["Surface"])
+    default = None
+    for ob in bpy.data.objects:
+        if ob.type == "MESH" and not any(s.material for s in ob.material_slots):
+            if default is None:
+                default = bpy.data.materials.new("DefaultDiffuse")
+                default.use_nodes = True
+            ob.data.materials.clear()
+            ob.data.materials.append(default)

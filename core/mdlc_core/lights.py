@@ -148,10 +148,11 @@ def discretise_light(light: Light, index: int, sampling: LightSampling) -> Light
         k = max(1, sampling.sphere)
         dirs = fibonacci_sphere(k, seed)
         if light.soft_falloff:
-            # Cycles' soft falloff: E = I / (d^2 + r^2). Points on the sphere with
-            # d^2 offset by 4 r^2 / 3 match it to second order in r / d.
+            # Cycles' soft falloff: E = I / (d^2 + r^2) facing the light. Points on
+            # the sphere with d^2 offset by r^2 match it within 0.2% for r < d / 10
+            # (the receiver cosine cancels the sphere average's r^2 / 3 d^2 term).
             return _points(OMNI, centre + r * dirs, np.zeros(3), intensity / k, index, m,
-                           falloff_offset=4.0 * r * r / 3.0, spot=spot)
+                           falloff_offset=r * r, spot=spot)
         # A true sphere of radiance I / (pi r^2): cosine emitters over its surface.
         return _points(ORIENTED, centre + r * dirs, dirs, intensity * 4.0 / k, index, m, spot=spot)
     if light.kind == "AREA":

@@ -1,0 +1,63 @@
+"""The exact renderer against Cycles (CPU, fixed seed, no denoising, same
+pixel filter, direct light only), on our own and other people's scenes.
+
+Error metric: mean absolute relative error over pixels whose Cycles radiance
+is above 1% of the image mean (harness.relative_error). Each test also
+measures Cycles against itself with another seed: the noise floor."""
+import os
+
+import numpy as np
+import pytest
+
+import bpy
+import harness
+import showcase
+
+CYCLES_SPP = 4096
+
+
+def compare(scene, mdlc_spp, cycles_spp=CYCLES_SPP, **mdlc_settings):
+    """Render with both engines; returns (error, Cycles noise floor, energy ratio)."""
+    ours = harness.render_mdlc(scene, pixel_samples=mdlc_spp, **mdlc_settings)["Combined"]
+    ref = harness.render_cycles(scene, cycles_spp, seed=0)["Combined"]
+    ref2 = harness.render_cycles(scene, cycles_spp, seed=1)["Combined"]
+    assert np.isfinite(ours).all()
+    err = harness.relative_error(ours, ref)
+    floor = harness.relative_error(ref2, ref)
+    ratio = ours[..., :3].sum() / ref[..., :3].sum()
+    print(f"\n{scene.name}: MDLC vs Cycles {100 * err:.2f}%, Cycles seed-to-seed "
+          f"{100 * floor:.2f}%, energy ratio {ratio:.4f}")
+    return err, floor, ratio
+
+
+def test_default_cube(scene):
+    harness.diffuse_materials()
+    err, floor, ratio = compare(scene, mdlc_spp=256)
+    assert abs(ratio - 1) < 0.01
+    assert err < max(0.03, 2 * floor)
+
+
+def test_each_light_type():
+    harness.ensure_addon()
+    scene = showcase.build(resolution=(64, 36))
+    err, floor, ratio = compare(scene, mdlc_spp=64, area_light_samples=256,
+                                sphere_light_samples=64, sun_samples=64)
+    assert abs(ratio - 1) < 0.01
+    assert err < max(0.02, 2 * floor)
+
+
+SHARED = harness.SHARED_SCENES
+
+
+@pytest.mark.skipif(not os.path.isdir(SHARED), reason="../shared/scenes not present")
+@pytest.mark.parametrize("name", ["gltfio_04_lights", "appleseed_duplis_06_dupli_lights",
+                                  "appleseed_duplis_07_dupli_area_lights"])
+def test_shared_scene(name):
+    scene = harness.open_blend(os.path.join(SHARED, "blend", name + ".blend"), (64, 36))
+    harness.set_black_world(scene)
+    harness.replace_with_principled()
+    harness.diffuse_materials()
+    err, floor, ratio = compare(scene, mdlc_spp=64, cycles_spp=1024, area_light_samples=256,
+                                sphere_light_samples=64, sun_samples=64)
+    assert abs(ratio - 1) < 0.02
+    assert err < max(0.02, 2 * floor)

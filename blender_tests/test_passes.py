@@ -1,0 +1,94 @@
+"""Pass contents, render border, resolution percentage and animation."""
+import glob
+import os
+
+import numpy as np
+
+import bpy
+import harness
+
+
+def top_down_plane(scene, color=(0.2, 0.5, 0.7)):
+    """An orthographic camera 10 m above a large diffuse plane at z = 0."""
+    bpy.data.objects.remove(bpy.data.objects["Cube"])
+    bpy.ops.mesh.primitive_plane_add(size=8)
+    plane = bpy.context.object
+    mat = bpy.data.materials.new("Plane")
+    mat.use_nodes = True
+    bsdf = mat.node_tree.nodes["Principled BSDF"]
+    bsdf.inputs["Base Color"].default_value = (*color, 1)
+    plane.data.materials.append(mat)
+    cam = scene.camera
+    cam.location, cam.rotation_euler = (0, 0, 10), (0, 0, 0)
+    cam.data.type, cam.data.ortho_scale = "ORTHO", 12.0
+    light = bpy.data.objects["Light"]
+    light.location = (0, 0, 3)
+    vl = scene.view_layers[0]
+    vl.use_pass_z = vl.use_pass_normal = vl.use_pass_diffuse_color = True
+    return plane
+
+
+def test_data_passes(scene):
+    top_down_plane(scene)
+    p = harness.render_mdlc(scene, pixel_samples=4)
+    assert set(p) >= {"Combined", "Depth", "Normal", "DiffCol"}
+    h, w = 54, 96
+    for name, arr in p.items():
+        assert arr.shape[:2] == (h, w), name
+        assert np.isfinite(arr).all(), name
+    # The plane covers the middle: 8 m of a 12 m wide view.
+    mid = (slice(h // 2 - 5, h // 2 + 5), slice(w // 2 - 5, w // 2 + 5))
+    assert np.allclose(p["Depth"][mid], 10.0, atol=1e-4)
+    assert np.allclose(p["Normal"][mid], [0, 0, 1], atol=1e-5)
+    assert np.allclose(p["DiffCol"][mid], [0.2, 0.5, 0.7], atol=1e-5)
+    assert p["Depth"][0, 0, 0] == 1e10  # background
+    assert np.allclose(p["Normal"][0, 0], 0) and np.allclose(p["DiffCol"][0, 0], 0)
+    assert np.allclose(p["Combined"][..., 3], 1.0)
+    # Directly below the light (3 m, 1000 W): a/pi * 1000 / (4 pi 9) x albedo.
+    centre = p["Combined"][h // 2 - 1:h // 2 + 1, w // 2 - 1:w // 2 + 1, :3].mean(axis=(0, 1))
+    expect = np.array([0.2, 0.5, 0.7]) / np.pi * 1000 / (4 * np.pi * (9 + 0.1 ** 2))
+    assert np.allclose(centre, expect, rtol=0.01)
+
+
+def test_transparent_film_alpha_is_coverage(scene):
+    top_down_plane(scene)
+    scene.render.film_transparent = True
+    a = harness.render_mdlc(scene, pixel_samples=16)["Combined"][..., 3]
+    assert a[27, 48] == 1.0 and a[0, 0] == 0.0
+    edge = a[27, :]
+    assert ((edge > 0) & (edge < 1)).any()  # antialiased silhouette
+
+
+def test_border_renders_the_same_pixels(scene):
+    full = harness.render_mdlc(scene, pixel_samples=4)["Combined"]
+    r = scene.render
+    r.use_border, r.use_crop_to_border = True, True
+    r.border_min_x, r.border_max_x, r.border_min_y, r.border_max_y = 0.25, 0.75, 0.2, 0.6
+    part = harness.render_mdlc(scene, pixel_samples=4)["Combined"]
+    x0, x1, y0, y1 = int(0.25 * 96), int(0.75 * 96), int(0.2 * 54), int(0.6 * 54)
+    assert part.shape[:2] == (y1 - y0, x1 - x0)
+    assert np.allclose(part, full[y0:y1, x0:x1], atol=1e-5)
+
+
+def test_resolution_percentage(scene):
+    scene.render.resolution_percentage = 50
+    p = harness.render_mdlc(scene, pixel_samples=2)["Combined"]
+    assert p.shape[:2] == (27, 48)
+
+
+def test_animation_renders_every_frame(scene, tmp_path):
+    cube = bpy.data.objects["Cube"]
+    cube.location = (0, 0, 0)
+    cube.keyframe_insert("location", frame=1)
+    cube.location = (2, 0, 0)
+    cube.keyframe_insert("location", frame=2)
+    scene.frame_start, scene.frame_end = 1, 2
+    scene.render.engine = "MDLC"
+    scene.mdlc.pixel_samples = 2
+    scene.render.image_settings.media_type = "MULTI_LAYER_IMAGE"
+    scene.render.filepath = str(tmp_path / "frame_####")
+    bpy.ops.render.render(animation=True)
+    files = sorted(glob.glob(str(tmp_path / "frame_*.exr")))
+    assert [os.path.basename(f) for f in files] == ["frame_0001.exr", "frame_0002.exr"]
+    a, b = (harness.read_exr(f)["Combined"] for f in files)
+    assert np.abs(a - b).max() > 0.05  # the cube moved
