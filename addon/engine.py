@@ -1,5 +1,6 @@
 """The MDLC RenderEngine: export, render with mdlc_core, write passes."""
 import time
+import traceback
 
 import bpy
 import mdlc_core
@@ -41,6 +42,10 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
         except ExportError as e:
             self._fail(str(e))
             return
+        except Exception as e:  # a bug: say so visibly instead of a black frame
+            traceback.print_exc()
+            self._fail(f"MDLC could not export the scene: {type(e).__name__}: {e}")
+            return
         for w in report.warnings:
             self.report({"WARNING"}, w)
         last_render["warnings"] = list(report.warnings)
@@ -62,15 +67,16 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
                 last_update[0] = time.perf_counter()
 
         try:
-            output = renderer.render(on_band=on_band, cancelled=self.test_break)
+            output = renderer.render(on_band=on_band, cancelled=self.should_stop)
         except mdlc_core.Cancelled:
             self.end_result(result, cancel=True)
             last_render["error"] = "cancelled"
             return
-        except Exception as e:  # a bug: say so visibly instead of a black frame
+        except Exception as e:
+            traceback.print_exc()
             self.end_result(result, cancel=True)
             self._fail(f"MDLC failed: {type(e).__name__}: {e}")
-            raise
+            return
         passes.write_passes(result, output)
         self.end_result(result)
         stats = output.stats
@@ -85,6 +91,10 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
                                   "(zero area or NaN) were skipped")
         self.update_stats("", f"MDLC | {stats.summary()}")
         print(f"MDLC: {stats.summary()}")
+
+    def should_stop(self) -> bool:
+        """True once the user cancelled (Esc, or closing the render window)."""
+        return self.test_break()
 
     def _fail(self, message: str):
         last_render["error"] = message

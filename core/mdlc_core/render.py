@@ -38,13 +38,15 @@ class Cancelled(Exception):
 class RenderSettings:
     """pixel_samples: eye rays per pixel; filter_type/filter_width: Blender's
     pixel filter (width in pixels); region: (x0, y0, x1, y1) raster pixels to
-    render (border), None for the full frame; band_pixels: pixels per band."""
+    render (border), None for the full frame; pairs_per_band, max_band_pixels:
+    the unit of work between progress updates and cancel checks."""
     pixel_samples: int = 16
     filter_type: str = "BLACKMAN_HARRIS"
     filter_width: float = 1.5
     lights: LightSampling = field(default_factory=LightSampling)
     region: tuple[int, int, int, int] | None = None
-    band_pixels: int = 2048
+    pairs_per_band: int = 1 << 21
+    max_band_pixels: int = 4096
     seed: int = 0
 
 
@@ -140,6 +142,15 @@ class Renderer:
             gather=int(lit.sum()), back=int((s.backface & s.hit).sum()),
             hits=int(s.hit.sum()), rays=len(x))
 
+    def _bands(self, pixels: int) -> list[tuple[int, int]]:
+        """Contiguous runs of the region's pixels (row-major from the bottom),
+        sized so each band costs about `pairs_per_band` gather/light pairs:
+        cancelling and progress stay responsive at any sample or light count."""
+        spp = max(1, self.settings.pixel_samples)
+        per = self.settings.pairs_per_band // (spp * max(1, len(self.lights)))
+        per = int(np.clip(per, 16, self.settings.max_band_pixels))
+        return [(a, min(pixels, a + per)) for a in range(0, pixels, per)]
+
     def render(self, on_band=None, cancelled=None) -> RenderOutput:
         """Render the region. on_band(fraction_done, output) is called on this
         thread after each band; cancelled() -> True stops with Cancelled."""
@@ -150,8 +161,7 @@ class Renderer:
                            depth=np.full((h, w, 1), BACKGROUND_DEPTH, np.float32),
                            normal=np.zeros((h, w, 3), np.float32),
                            diffuse_color=np.zeros((h, w, 3), np.float32), stats=self.stats)
-        rows = max(1, self.settings.band_pixels // max(1, w))
-        bands = [(r, min(h, r + rows)) for r in range(0, h, rows)]
+        bands = self._bands(w * h)
         flat = dict(rgb=out.combined[..., :3].reshape(-1, 3), normal=out.normal.reshape(-1, 3),
                     albedo=out.diffuse_color.reshape(-1, 3))
         alpha = out.combined[..., 3].reshape(-1)
@@ -159,9 +169,9 @@ class Renderer:
         back = hits = 0
 
         def job(band):
-            r0, r1 = band
-            py, px = np.mgrid[r0 + y0:r1 + y0, x0:x1]
-            return band, self._band(px.ravel(), py.ravel())
+            a, b = band
+            idx = np.arange(a, b)
+            return band, self._band(x0 + idx % w, y0 + idx // w)
 
         pending = set()
         queue = list(bands)
@@ -172,8 +182,8 @@ class Renderer:
                 pending.add(pool.submit(job, queue.pop(0)))
             finished, pending = wait(pending, return_when=FIRST_COMPLETED)
             for f in finished:
-                (r0, r1), res = f.result()
-                sl = slice(r0 * w, r1 * w)
+                (a, b), res = f.result()
+                sl = slice(a, b)
                 for key, arr in flat.items():
                     arr[sl] = res[key]
                 cov = res["coverage"][:, 0]
@@ -183,14 +193,14 @@ class Renderer:
                 self.stats.eye_rays += res["rays"]
                 back += res["back"]
                 hits += res["hits"]
-                done += r1 - r0
+                done += b - a
             if cancelled is not None and cancelled():
                 for f in pending:
                     f.cancel()
                 wait(pending)
                 raise Cancelled()
             if on_band is not None:
-                on_band(done / max(1, h), out)
+                on_band(done / max(1, w * h), out)
         self.stats.shadow_rays = self.tracer.shadow_rays
         self.stats.camera_inside = hits > 0 and back > 0.95 * self.stats.eye_rays
         self.stats.seconds["shade"] = time.perf_counter() - t0
