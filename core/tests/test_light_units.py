@@ -1,0 +1,95 @@
+"""Light points against closed-form irradiance (Cycles' units): a Lambertian
+floor of albedo a under each light type; outgoing radiance = a / pi * E."""
+import numpy as np
+import pytest
+
+import mdlc_core as m
+from mdlc_core.lights import LightSampling
+from scenes import centre, floor_scene, translate
+
+A = 0.5
+
+
+def render(sc, **sampling):
+    return m.render(sc, m.RenderSettings(pixel_samples=4, lights=LightSampling(**sampling)))
+
+
+def test_point_light_inverse_square():
+    sc = floor_scene(A)
+    sc.lights.append(m.Light("p", "POINT", np.ones(3), 100.0, translate(0, 0, 2)))
+    got = centre(render(sc))
+    assert got == pytest.approx(np.full(3, A / np.pi * 100 / (4 * np.pi * 4)), rel=2e-3)
+
+
+@pytest.mark.parametrize("soft", [True, False])
+def test_sphere_light(soft):
+    """Soft falloff: E = P / (4 pi (d^2 + r^2)); a true sphere: P / (4 pi d^2)."""
+    sc = floor_scene(A)
+    sc.lights.append(m.Light("s", "POINT", np.ones(3), 100.0, translate(0, 0, 2), radius=0.2,
+                             soft_falloff=soft, visible_camera=False))
+    got = centre(render(sc, sphere=512))
+    d2 = 4 + (0.2 ** 2 if soft else 0)
+    assert got == pytest.approx(np.full(3, A / np.pi * 100 / (4 * np.pi * d2)), rel=5e-3)
+
+
+def test_disk_area_light_on_axis():
+    """Disk of radius R, radiance P / (pi A): E = P / (pi (d^2 + R^2)) on axis."""
+    sc = floor_scene(A)
+    sc.lights.append(m.Light("a", "AREA", np.ones(3), 50.0, translate(0, 0, 1.5), shape="DISK",
+                             size=1.0))
+    got = centre(render(sc, area=1024))
+    assert got == pytest.approx(np.full(3, A / np.pi * 50 / (np.pi * (1.5 ** 2 + 0.25))), rel=5e-3)
+
+
+def test_area_light_is_one_sided_and_seen_by_the_camera():
+    """Facing away from the floor it lights nothing; the camera above sees
+    its emitting side with radiance P / (pi A) (unless camera-invisible)."""
+    sc = floor_scene(A)
+    up = translate(0, 0, 1.5)
+    up[:3, :3] = np.diag([1, -1, -1])  # emits along local -Z, now world +Z
+    sc.lights.append(m.Light("a", "AREA", np.ones(3), 50.0, up, size=1.0, visible_camera=False))
+    assert render(sc).combined[..., :3].max() == 0.0
+    sc.lights[0].visible_camera = True
+    assert centre(render(sc)) == pytest.approx(np.full(3, 50.0 / np.pi), rel=1e-6)
+
+
+def test_sun_irradiance_and_angle():
+    """Strength S in W/m^2 on a surface facing the sun, whatever its angle."""
+    sc = floor_scene(A)
+    tilt = np.eye(4)
+    c, s = np.cos(0.5), np.sin(0.5)
+    tilt[:3, :3] = [[1, 0, 0], [0, c, -s], [0, s, c]]  # sun 0.5 rad from zenith
+    sc.lights.append(m.Light("sun", "SUN", np.ones(3), 3.0, tilt, angle=np.radians(10)))
+    got = centre(render(sc, sun=256))
+    assert got == pytest.approx(np.full(3, A / np.pi * 3.0 * np.cos(0.5)), rel=2e-3)
+
+
+def test_spot_cone_and_blend():
+    """Inside the cone a spot equals a point light of the same power; the
+    blend region follows Cycles' smoothstep; outside it is dark."""
+    from mdlc_core.shading import spot_attenuation
+    cos_half = np.cos(0.4)
+    smooth = 1 / ((1 - cos_half) * 0.2)
+    angles = np.array([0.0, 0.3, 0.39, 0.41])
+    local = np.stack([np.sin(angles), np.zeros(4), -np.cos(angles)], axis=1)
+    t = np.clip((np.cos(angles) - cos_half) * smooth, 0, 1)
+    expect = t * t * (3 - 2 * t)
+    assert spot_attenuation(local, cos_half, smooth) == pytest.approx(expect)
+    assert expect[0] == 1 and expect[3] == 0
+
+    sc = floor_scene(A)
+    sc.lights.append(m.Light("s", "SPOT", np.ones(3), 100.0, translate(0, 0, 2),
+                             spot_size=0.8, spot_blend=0.2))
+    got = centre(render(sc))
+    assert got == pytest.approx(np.full(3, A / np.pi * 100 / (4 * np.pi * 4)), rel=2e-3)
+
+
+def test_unnormalized_light_power():
+    """normalize=False: Cycles skips the 1/area, so an unnormalised area light
+    of area A shines like a normalised one of power P * A."""
+    sc = floor_scene(A)
+    sc.lights.append(m.Light("a", "AREA", np.ones(3), 10.0, translate(0, 0, 3), size=0.5,
+                             normalize=False))
+    sc2 = floor_scene(A)
+    sc2.lights.append(m.Light("a", "AREA", np.ones(3), 10.0 * 0.25, translate(0, 0, 3), size=0.5))
+    assert centre(render(sc)) == pytest.approx(centre(render(sc2)), rel=1e-6)
