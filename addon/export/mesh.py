@@ -1,4 +1,7 @@
-"""Evaluated Blender mesh -> mdlc_core.Mesh, through foreach_get only."""
+"""Evaluated Blender mesh -> mdlc_core.Mesh, through foreach_get only (plus
+one validated direct read of the triangulation, see `_corner_tris`)."""
+import ctypes
+
 import numpy as np
 from mdlc_core.scene import Mesh
 
@@ -10,29 +13,57 @@ def _get(collection, attr: str, count: int, dtype, width: int = 1) -> np.ndarray
     return out.reshape(-1, width) if width > 1 else out
 
 
-def export_mesh(me, name: str) -> Mesh:
+def _corner_tris(me, nt: int) -> np.ndarray:
+    """(nt, 3) int32 corner (loop) indices of each loop triangle.
+
+    `loop_triangles.foreach_get("loops")` goes through RNA per element
+    (about 0.2 s per million triangles). The triangles are one contiguous
+    int3 array in Blender (Mesh::corner_tris()), which the RNA items point
+    into, so they are copied straight from there when the item addresses
+    and a few sampled values confirm that layout; otherwise foreach_get.
+    """
+    tris = me.loop_triangles
+    if nt >= 2:
+        base = tris[0].as_pointer()
+        if base and tris[nt - 1].as_pointer() == base + 12 * (nt - 1):
+            raw = (ctypes.c_int32 * (3 * nt)).from_address(base)
+            out = np.frombuffer(raw, np.int32).reshape(nt, 3).copy()
+            if all(tuple(tris[i].loops) == tuple(out[i]) for i in (0, nt // 2, nt - 1)):
+                return out
+    return _get(tris, "loops", nt, np.int32, 3)
+
+
+def export_mesh(me, name: str) -> Mesh | None:
     """Triangulate through loop_triangles; corner normals and the active
     render UV map per triangle corner; material_index per triangle."""
     nv = len(me.vertices)
+    if nv == 0 or len(me.polygons) == 0:
+        return None  # nothing to render (empty mesh, or only edges and points)
     positions = _get(me.attributes["position"].data, "vector", nv, np.float32, 3)
     me.calc_loop_triangles()
     nt = len(me.loop_triangles)
-    corner_of_tri = _get(me.loop_triangles, "loops", nt, np.int32, 3)
+    if nt == 0:
+        return Mesh(name=name, positions=positions, triangles=np.zeros((0, 3), np.int32),
+                    corner_normals=np.zeros((0, 3, 3), np.float32),
+                    material_slots=np.zeros(0, np.int32), uvs=None)
+    # Per-corner arrays are gathered with np.take (several times faster
+    # than fancy indexing for row gathers).
+    corner_of_tri = _corner_tris(me, nt).astype(np.intp)
     nl = len(me.loops)
     corner_vert = _get(me.attributes[".corner_vert"].data, "value", nl, np.int32)
-    triangles = corner_vert[corner_of_tri] if nt else np.zeros((0, 3), np.int32)
+    triangles = np.take(corner_vert, corner_of_tri)
     normals = _get(me.corner_normals, "vector", len(me.corner_normals), np.float32, 3)
-    corner_normals = normals[corner_of_tri] if nt else np.zeros((0, 3, 3), np.float32)
+    corner_normals = np.take(normals, corner_of_tri, axis=0)
     slots = np.zeros(nt, np.int32)
     mat_attr = me.attributes.get("material_index")
-    if mat_attr is not None and mat_attr.domain == "FACE" and nt:
+    if mat_attr is not None and mat_attr.domain == "FACE":
         tri_poly = _get(me.loop_triangle_polygons, "value", nt, np.int32)
         face_mat = _get(mat_attr.data, "value", len(me.polygons), np.int32)
-        slots = face_mat[tri_poly]
+        slots = np.take(face_mat, tri_poly)
     uvs = None
     uv_layer = next((u for u in me.uv_layers if u.active_render), None)
-    if uv_layer is not None and nt:
+    if uv_layer is not None:
         uv = _get(uv_layer.uv, "vector", nl, np.float32, 2)
-        uvs = uv[corner_of_tri]
-    return Mesh(name=name, positions=positions, triangles=triangles.astype(np.int32),
+        uvs = np.take(uv, corner_of_tri, axis=0)
+    return Mesh(name=name, positions=positions, triangles=triangles,
                 corner_normals=corner_normals, material_slots=slots, uvs=uvs)

@@ -1,7 +1,8 @@
 """Depsgraph object instances -> meshes, instances and lights of one Scene.
 
 Each evaluated mesh is exported once, however many instances use it
-(keyed by the evaluated data's pointer). Render-disabled objects never reach
+(keyed by the evaluated data's pointer); the per-instance loop only copies
+the transform (4x4, object to world, metres). Render-disabled objects never reach
 the render depsgraph; camera/shadow ray visibility and holdout are kept per
 instance.
 """
@@ -26,13 +27,13 @@ class _MeshCache:
 
     def get(self, ob) -> int:
         """Index of the object's evaluated mesh in scene.meshes (exported on
-        first use)."""
+        first use), or -1 without triangles."""
         if ob.type == "MESH":
             key = ob.data.as_pointer()
             if key not in self.index:
                 self.index[key] = self._add(export_mesh(ob.data, ob.data.name))
             return self.index[key]
-        key = ("to_mesh", ob.as_pointer())
+        key = ("to_mesh", ob.original.as_pointer(), _data_pointer(ob))
         if key not in self.index:
             me = ob.to_mesh()
             try:
@@ -46,6 +47,20 @@ class _MeshCache:
             return -1
         self.scene.meshes.append(mesh)
         return len(self.scene.meshes) - 1
+
+
+def _data_pointer(ob) -> int:
+    return ob.data.as_pointer() if ob.data is not None else 0
+
+
+def _slot_materials(ob, materials, mesh_index: int):
+    """(S,) int32 global material ids of the object's slots ([-1] without
+    slots); None for objects without triangles, whose materials are not
+    exported."""
+    if mesh_index < 0:
+        return None
+    return np.array([materials.material_id(s.material) for s in ob.material_slots] or [-1],
+                    np.int32)
 
 
 def _check_mesh(mesh, name, report):
@@ -69,30 +84,35 @@ def export_scene(depsgraph, timings: dict | None = None):
     scene = Scene(camera=camera, film_transparent=bool(bscene.render.film_transparent))
     meshes = _MeshCache(scene)
     materials = MaterialExporter(scene, report)
-    slot_cache = {}
+    # Per (original object, evaluated data): mesh index, material ids and
+    # flags, looked up once. Instances (duplis) of different objects can
+    # share one temporary object, so inst.object's own address is no key.
+    shared = {}
     t_mesh = 0.0
     for inst in depsgraph.object_instances:
         ob = inst.object
-        if ob.type in GEOMETRY_TYPES:
-            tm = time.perf_counter()
-            first = len(scene.meshes)
-            mesh_index = meshes.get(ob)
-            if len(scene.meshes) > first:
-                _check_mesh(scene.meshes[mesh_index], ob.name, report)
-            t_mesh += time.perf_counter() - tm
-            if mesh_index < 0:
+        kind = ob.type
+        if kind in GEOMETRY_TYPES:
+            key = (ob.original.as_pointer(), _data_pointer(ob))
+            info = shared.get(key)
+            if info is None:
+                tm = time.perf_counter()
+                first = len(scene.meshes)
+                mesh_index = meshes.get(ob)
+                if len(scene.meshes) > first:
+                    _check_mesh(scene.meshes[mesh_index], ob.name, report)
+                t_mesh += time.perf_counter() - tm
+                info = shared[key] = (mesh_index, _slot_materials(ob, materials, mesh_index),
+                                      ob.name, bool(ob.visible_camera),
+                                      bool(ob.visible_shadow), bool(ob.is_holdout))
+            if info[0] < 0:
                 continue
-            key = ob.as_pointer()
-            if key not in slot_cache:
-                slot_cache[key] = np.array(
-                    [materials.material_id(s.material) for s in ob.material_slots] or [-1],
-                    np.int32)
+            mesh_index, slots, name, camera_ray, shadow_ray, holdout = info
             scene.instances.append(Instance(
                 mesh=mesh_index, matrix=np.array(inst.matrix_world, np.float64),
-                materials=slot_cache[key], name=ob.name,
-                visible_camera=bool(ob.visible_camera), visible_shadow=bool(ob.visible_shadow),
-                holdout=bool(ob.is_holdout)))
-        elif ob.type == "LIGHT":
+                materials=slots, name=name, visible_camera=camera_ray,
+                visible_shadow=shadow_ray, holdout=holdout))
+        elif kind == "LIGHT":
             light = export_light(ob, inst.matrix_world, report)
             if light is not None:
                 scene.lights.append(light)

@@ -4,6 +4,10 @@ Each instance's mesh is transformed once per render; per-triangle arrays
 index the result: tri_material (T,) global material id, corner_normals
 (T, 3, 3) unit shading normals, uvs (T, 3, 2) or zeros, geometric_normals
 (T, 3) unit, camera/shadow/holdout masks (T,).
+
+All instances of one mesh are transformed together, in chunks of about
+CHUNK triangles (instances x triangles) so that the float64 temporaries stay
+in the CPU cache: no Python loop runs per triangle or per instance.
 """
 from __future__ import annotations
 
@@ -39,67 +43,239 @@ class Geometry:
         return used.min(axis=0).astype(np.float64), used.max(axis=0).astype(np.float64)
 
 
-def _normalise(v: np.ndarray) -> np.ndarray:
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
-    return v / np.where(n > 0, n, 1.0)
+CHUNK = 1 << 15  # triangles per batch; float64 temporaries of ~1 MB each
+
+
+def _unit_float32(v: np.ndarray) -> np.ndarray:
+    """v / |v| over the last axis (zero vectors stay zero), computed in v's
+    precision and stored as float32."""
+    n = np.sqrt(np.einsum("...i,...i->...", v, v))
+    return np.divide(v, np.where(n > 0, n, 1.0)[..., None], out=np.empty(v.shape, np.float32),
+                     casting="same_kind")
+
+
+def _cross_rows(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """u x v for (K, 3, T) arrays (components on axis 1); the arithmetic of
+    np.cross, on contiguous rows."""
+    out = np.empty(u.shape, np.result_type(u, v))
+    for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+        np.multiply(u[:, j], v[:, k], out=out[:, i])
+        out[:, i] -= u[:, k] * v[:, j]
+    return out
+
+
+def _length_rows(v: np.ndarray) -> np.ndarray:
+    """Euclidean length over axis 1 of (K, 3, T): (K, T)."""
+    return np.sqrt(v[:, 0] * v[:, 0] + v[:, 1] * v[:, 1] + v[:, 2] * v[:, 2])
+
+
+def _ranges(starts: np.ndarray, lengths: np.ndarray):
+    """Concatenation of range(s, s + n) for each (s, n): a slice when it is
+    one contiguous run, else an index array."""
+    starts, lengths = starts[lengths > 0], lengths[lengths > 0]
+    if len(starts) == 0:
+        return slice(0, 0)
+    if np.all(starts[1:] == starts[:-1] + lengths[:-1]):
+        return slice(int(starts[0]), int(starts[0] + lengths.sum()))
+    ends = np.cumsum(lengths)
+    return np.arange(ends[-1]) + np.repeat(starts - (ends - lengths), lengths)
+
+
+def _chunks(n_inst: int, n_tri: int):
+    """(k0, k1, t0, t1): instance and triangle ranges of about CHUNK
+    triangles, in instance-major order."""
+    if n_tri <= CHUNK:
+        step = max(1, CHUNK // n_tri)
+        for k0 in range(0, n_inst, step):
+            yield k0, min(k0 + step, n_inst), 0, n_tri
+    else:
+        for k0 in range(n_inst):
+            for t0 in range(0, n_tri, CHUNK):
+                yield k0, k0 + 1, t0, min(t0 + CHUNK, n_tri)
+
+
+def _corners(p: np.ndarray, tri: np.ndarray):
+    """World corners a, b, c (K, 3, T) of triangles tri (T, 3) on positions
+    p (K, 3, V); cross = (b - a) x (c - a), area2 = |cross| (twice the area)
+    and keep: finite and not degenerate relative to the coordinates'
+    magnitude (float spacing), as (K, 3, T) and (K, T) arrays."""
+    a, b, c = (np.take(p, tri[:, i], axis=2) for i in range(3))
+    cross = _cross_rows(b - a, c - a)
+    area2 = _length_rows(cross)
+    scale = 1.0 + np.maximum(np.maximum(np.abs(a[:, 0]), np.abs(a[:, 1])), np.abs(a[:, 2]))
+    keep = np.isfinite(area2) & (area2 > 1e-20 * np.square(scale))
+    return a, b, c, cross, area2, keep
+
+
+def _normal_matrices(linear: np.ndarray, mirrored: np.ndarray) -> np.ndarray:
+    """(K, 3, 3) matrices N with n @ N parallel to inv(L)^T n, the shading
+    normal transform of the linear part L: the transposed cofactor matrix
+    (= det(L) inv(L)), sign-corrected for mirrored L. Unlike inv(L) it is
+    defined for singular L too (an object scaled to zero along an axis)."""
+    r0, r1, r2 = linear[:, 0], linear[:, 1], linear[:, 2]
+    cofactor = np.stack([np.cross(r1, r2), np.cross(r2, r0), np.cross(r0, r1)], axis=1)
+    return cofactor.transpose(0, 2, 1) * np.where(mirrored, -1.0, 1.0)[:, None, None]
+
+
+class _MeshInstances:
+    """One mesh and the scene instances that use it, in world space:
+    positions p (K, 3, V) float64 (world = M @ [p, 1], metres) and the
+    kept-triangle mask (K, T)."""
+
+    def __init__(self, scene: Scene, mesh_index: int, ids: list[int]):
+        self.mesh = mesh = scene.meshes[mesh_index]
+        self.ids = np.asarray(ids, np.int64)
+        self.instances = [scene.instances[k] for k in ids]
+        matrices = np.stack([np.asarray(i.matrix, np.float64) for i in self.instances])
+        self.linear = matrices[:, :3, :3]
+        self.tri = mesh.triangles.astype(np.int64)
+        self.p = np.matmul(self.linear, mesh.positions.T.astype(np.float64))
+        self.p += matrices[:, :3, 3, None]
+        self.keep = np.empty((len(ids), len(self.tri)), bool)
+        for k0, k1, t0, t1 in _chunks(len(ids), len(self.tri)):
+            self.keep[k0:k1, t0:t1] = _corners(self.p[k0:k1], self.tri[t0:t1])[-1]
+
+    def material_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """(K, S) global material ids per slot, padded with -1, and (K,)
+        the number of slots of each instance."""
+        tables = [i.materials for i in self.instances]
+        if all(t is tables[0] for t in tables):  # one shared table (the exporter's case)
+            t = tables[0]
+            table = np.full((1, max(1, len(t))), -1, np.int32)
+            table[0, :len(t)] = t
+            return (np.broadcast_to(table, (len(tables), table.shape[1])),
+                    np.full(len(tables), len(t), np.int64))
+        lengths = np.array([len(t) for t in tables], np.int64)
+        table = np.full((len(tables), max(1, int(lengths.max()))), -1, np.int32)
+        for row, t in zip(table, tables):
+            row[:len(t)] = t
+        return table, lengths
+
+
+class _Output:
+    """The Geometry arrays, preallocated, filled by `_MeshInstances` batches.
+    tri_start / vertex_start (n_instances,): each instance's first triangle
+    and vertex in scene order."""
+
+    def __init__(self, n_vertices: int, n_triangles: int):
+        self.vertices = np.empty((n_vertices, 3), np.float32)
+        self.triangles = np.empty((n_triangles, 3), np.int64)
+        self.geometric_normals = np.empty((n_triangles, 3), np.float64)
+        self.corner_normals = np.empty((n_triangles, 3, 3), np.float32)
+        self.uvs = np.empty((n_triangles, 3, 2), np.float32)
+        self.tri_material = np.empty(n_triangles, np.int32)
+
+
+def _write_instances(group: _MeshInstances, out: _Output, tri_start: np.ndarray,
+                     vertex_start: np.ndarray) -> None:
+    """Fill out's rows of every instance of one mesh. Mirrored instances
+    (det < 0) reverse each triangle's corners, so the geometric normal
+    (b - a) x (c - a) stays on the shading side; shading normals are
+    transformed by the inverse transpose and renormalised."""
+    mesh, tri, keep = group.mesh, group.tri, group.keep
+    kept = keep.sum(axis=1)
+    live = kept > 0
+    mirrored = np.linalg.det(group.linear) < 0
+    normal_matrix = _normal_matrices(group.linear, mirrored)
+    table, n_slots = group.material_table()
+    slots = np.minimum(np.maximum(mesh.material_slots, 0)[None, :],
+                       np.maximum(n_slots - 1, 0)[:, None])
+    # Vertices: each kept instance's whole vertex array, non-finite -> 0.
+    v_rows = _ranges(vertex_start[group.ids[live]], np.full(int(live.sum()), len(mesh.positions)))
+    world = np.nan_to_num(group.p[live], nan=0.0, posinf=0.0, neginf=0.0)
+    out.vertices[v_rows] = world.transpose(0, 2, 1).reshape(-1, 3)
+
+    before = 0  # kept triangles of instance k0 in its earlier chunks (big meshes only)
+    for k0, k1, t0, t1 in _chunks(len(group.ids), len(tri)):
+        sel = keep[k0:k1, t0:t1]
+        n_sel = sel.sum(axis=1)
+        before = before if t0 else 0
+        rows = _ranges(tri_start[group.ids[k0:k1]] + before, n_sel)  # output rows
+        before += int(n_sel[0])
+        if not n_sel.any():
+            continue
+        every = bool(sel.all())
+        kb, tb = k1 - k0, t1 - t0
+
+        def select(x):
+            """(kb, tb, ...) -> kept triangles, instance-major."""
+            return x.reshape(-1, *x.shape[2:]) if every else x[sel]
+
+        mir = mirrored[k0:k1]
+        flip = mir.any()
+        a, b, c, cross, area2, _ = _corners(group.p[k0:k1], tri[t0:t1])
+        geometric = cross / np.where(area2 > 0, area2, 1.0)[:, None]
+        if flip:
+            # Corners (c, b, a): the normal of (b - c) x (a - c).
+            am, bm, cm = a[mir], b[mir], c[mir]
+            flipped = _cross_rows(bm - cm, am - cm)
+            length = _length_rows(flipped)
+            geometric[mir] = flipped / np.where(length > 0, length, 1.0)[:, None]
+        out.geometric_normals[rows] = select(geometric.transpose(0, 2, 1))
+
+        triangles = np.broadcast_to(tri[t0:t1], (kb, tb, 3))
+        normals = np.matmul(mesh.corner_normals[t0:t1].reshape(-1, 3).astype(np.float64),
+                            normal_matrix[k0:k1])
+        normals = normals.reshape(kb, tb, 3, 3)
+        uvs = np.broadcast_to(mesh.uvs[t0:t1], (kb, tb, 3, 2)) if mesh.uvs is not None else None
+        if flip:
+            triangles = triangles.copy()
+            triangles[mir] = triangles[mir][:, :, ::-1]
+            normals[mir] = normals[mir][:, :, ::-1]
+            if uvs is not None:
+                uvs = uvs.copy()
+                uvs[mir] = uvs[mir][:, :, ::-1]
+        shift = vertex_start[group.ids[k0:k1]][:, None, None]
+        out.triangles[rows] = select(triangles + shift)
+        out.corner_normals[rows] = _unit_float32(select(normals))
+        out.uvs[rows] = select(uvs) if uvs is not None else 0.0
+        out.tri_material[rows] = select(np.take_along_axis(table[k0:k1], slots[k0:k1, t0:t1],
+                                                           axis=1))
+
+
+def _empty_geometry(dropped: int) -> Geometry:
+    return Geometry(np.zeros((0, 3), np.float32), np.zeros((0, 3), np.int64), np.zeros((0, 3)),
+                    np.zeros((0, 3, 3), np.float32), np.zeros((0, 3, 2), np.float32),
+                    np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0, bool),
+                    np.zeros(0, bool), np.zeros(0, bool), dropped)
 
 
 def build_geometry(scene: Scene) -> Geometry:
     """Flatten every instance into world space. Triangles with non-finite or
-    coincident vertices (zero area) are dropped and counted."""
-    verts, tris, cn, uvs, mats, inst_ids, cam, sha, hold = ([] for _ in range(9))
-    offset = 0
-    dropped = 0
+    coincident vertices (zero area) are dropped and counted.
+
+    Output order is scene order: each instance with a kept triangle
+    contributes its mesh's whole vertex array (world space, metres; non-finite
+    coordinates set to 0) and its kept triangles, in mesh order.
+    """
+    by_mesh: dict[int, list[int]] = {}
     for k, inst in enumerate(scene.instances):
-        mesh = scene.meshes[inst.mesh]
-        if mesh.triangle_count == 0:
-            continue
-        m = np.asarray(inst.matrix, np.float64)
-        p = mesh.positions.astype(np.float64) @ m[:3, :3].T + m[:3, 3]
-        t = mesh.triangles.astype(np.int64)
-        a, b, c = p[t[:, 0]], p[t[:, 1]], p[t[:, 2]]
-        cross = np.cross(b - a, c - a)
-        area2 = np.linalg.norm(cross, axis=1)
-        good = np.isfinite(area2) & (area2 > 1e-20 * (1.0 + np.abs(a).max(axis=1)) ** 2)
-        dropped += int((~good).sum())
-        if not good.any():
-            continue
-        t = t[good]
-        normal_matrix = np.linalg.inv(m[:3, :3]).T
-        if np.linalg.det(m[:3, :3]) < 0:
-            # Mirrored instance: keep the geometric normal on the shading side.
-            t = t[:, ::-1]
-            corner = mesh.corner_normals[good][:, ::-1]
-            uv = mesh.uvs[good][:, ::-1] if mesh.uvs is not None else None
-        else:
-            corner = mesh.corner_normals[good]
-            uv = mesh.uvs[good] if mesh.uvs is not None else None
-        verts.append(np.nan_to_num(p, nan=0.0, posinf=0.0, neginf=0.0))
-        tris.append(t + offset)
-        offset += len(p)
-        cn.append(_normalise(corner.astype(np.float64) @ normal_matrix.T).astype(np.float32))
-        uvs.append(uv.astype(np.float32) if uv is not None else np.zeros((len(t), 3, 2), np.float32))
-        slots = np.clip(mesh.material_slots[good], 0, max(0, len(inst.materials) - 1))
-        mats.append(inst.materials[slots].astype(np.int32) if len(inst.materials)
-                    else np.full(len(t), -1, np.int32))
-        n = len(t)
-        inst_ids.append(np.full(n, k, np.int32))
-        cam.append(np.full(n, inst.visible_camera))
-        sha.append(np.full(n, inst.visible_shadow))
-        hold.append(np.full(n, inst.holdout))
-    if not tris:
-        z3 = np.zeros((0, 3))
-        return Geometry(np.zeros((0, 3), np.float32), np.zeros((0, 3), np.int64), z3,
-                        np.zeros((0, 3, 3), np.float32), np.zeros((0, 3, 2), np.float32),
-                        np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0, bool),
-                        np.zeros(0, bool), np.zeros(0, bool), dropped)
-    vertices = np.concatenate(verts)
-    triangles = np.concatenate(tris)
-    a, b, c = (vertices[triangles[:, i]] for i in range(3))
+        if scene.meshes[inst.mesh].triangle_count:
+            by_mesh.setdefault(inst.mesh, []).append(k)
+    with np.errstate(invalid="ignore", over="ignore"):  # NaN / inf input is dropped
+        groups = [_MeshInstances(scene, m, ids) for m, ids in by_mesh.items()]
+    # Per scene instance: kept triangles and vertices (0 if none is kept).
+    n_inst = len(scene.instances)
+    kept = np.zeros(n_inst, np.int64)
+    n_vert = np.zeros(n_inst, np.int64)
+    for g in groups:
+        kept[g.ids] = g.keep.sum(axis=1)
+        n_vert[g.ids] = np.where(kept[g.ids] > 0, len(g.mesh.positions), 0)
+    dropped = sum(g.keep.size for g in groups) - int(kept.sum())
+    if kept.sum() == 0:
+        return _empty_geometry(dropped)
+    tri_start = np.cumsum(kept) - kept
+    vertex_start = np.cumsum(n_vert) - n_vert
+    out = _Output(int(n_vert.sum()), int(kept.sum()))
+    with np.errstate(invalid="ignore", over="ignore"):
+        for g in groups:
+            _write_instances(g, out, tri_start, vertex_start)
+    tri_instance = np.repeat(np.arange(n_inst, dtype=np.int32), kept)
+    flags = np.array([(i.visible_camera, i.visible_shadow, i.holdout)
+                      for i in scene.instances], bool).reshape(-1, 3)
     return Geometry(
-        vertices=vertices.astype(np.float32), triangles=triangles,
-        geometric_normals=_normalise(np.cross(b - a, c - a)),
-        corner_normals=np.concatenate(cn), uvs=np.concatenate(uvs),
-        tri_material=np.concatenate(mats), tri_instance=np.concatenate(inst_ids),
-        camera_mask=np.concatenate(cam), shadow_mask=np.concatenate(sha),
-        holdout_mask=np.concatenate(hold), dropped_triangles=dropped)
+        vertices=out.vertices, triangles=out.triangles,
+        geometric_normals=out.geometric_normals, corner_normals=out.corner_normals,
+        uvs=out.uvs, tri_material=out.tri_material, tri_instance=tri_instance,
+        camera_mask=flags[tri_instance, 0], shadow_mask=flags[tri_instance, 1],
+        holdout_mask=flags[tri_instance, 2], dropped_triangles=dropped)
