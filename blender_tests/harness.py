@@ -175,3 +175,13 @@ def replace_with_principled():
                 default.use_nodes = True
             ob.data.materials.clear()
             ob.data.materials.append(default)
+
+
+def diffuse_material(name, rgb):
+    """A node material: Principled BSDF with this base colour, no specular."""
+    mat = bpy.data.materials.new(name)
+    mat.use_nodes = True
+    bsdf = next(n for n in mat.node_tree.nodes if n.type == "BSDF_PRINCIPLED")
+    bsdf.inputs["Base Color"].default_value = (*rgb, 1.0)
+    bsdf.inputs["Specular IOR Level"].default_value = 0.0
+    return mat

@@ -1,0 +1,108 @@
+"""The exporter: instancing (each mesh once, materials per instance), ray
+visibility, holdout, lights' colour temperature and exposure."""
+import numpy as np
+import pytest
+
+import bpy
+import harness
+from addon.export import export_scene
+from addon.export.light import light_color
+
+
+def floor_and_cube(scene):
+    """The factory cube over a floor, camera and light above."""
+    bpy.ops.mesh.primitive_plane_add(size=20, location=(0, 0, -1))
+    bpy.context.object.data.materials.append(harness.diffuse_material("Floor", (0.5, 0.5, 0.5)))
+    scene.view_layers[0].use_pass_diffuse_color = True
+    return bpy.data.objects["Cube"]
+
+
+def test_linked_duplicates_export_one_mesh_with_their_own_materials(scene):
+    cube = bpy.data.objects["Cube"]
+    red = harness.diffuse_material("Red", (1, 0, 0))
+    for i in range(4):
+        dup = cube.copy()  # shares the mesh
+        dup.location = (3 * (i + 1), 0, 0)
+        scene.collection.objects.link(dup)
+        if i == 0:
+            dup.material_slots[0].link = "OBJECT"
+            dup.material_slots[0].material = red
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    core_scene, _, _ = export_scene(depsgraph)
+    assert len(core_scene.meshes) == 1
+    assert len(core_scene.instances) == 5
+    names = {core_scene.materials[i.materials[0]].name for i in core_scene.instances}
+    assert names == {"Material", "Red"}
+
+
+def test_vertex_instances_keep_each_objects_material(scene):
+    """Instancing two different objects from one parent must not reuse the
+    first one's materials for the second."""
+    bpy.data.objects.remove(bpy.data.objects["Cube"])
+    parent_mesh = bpy.data.meshes.new("points")
+    parent_mesh.from_pydata([(0, 0, 0), (3, 0, 0)], [], [])
+    parent = bpy.data.objects.new("Parent", parent_mesh)
+    scene.collection.objects.link(parent)
+    parent.instance_type = "VERTS"
+    colours = {}
+    for name, col, loc in (("A", (1, 0, 0, 1), (0, 0, 0)), ("B", (0, 0, 1, 1), (0, 0, 3))):
+        bpy.ops.mesh.primitive_cube_add(size=0.5, location=loc)
+        ob = bpy.context.object
+        ob.name = name
+        ob.data.materials.append(harness.diffuse_material(name, col[:3]))
+        ob.parent = parent
+        colours[name] = col
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    core_scene, _, _ = export_scene(depsgraph)
+    by_object = {}
+    for inst in core_scene.instances:
+        by_object.setdefault(inst.name, set()).add(core_scene.materials[inst.materials[0]].name)
+    assert by_object["A"] == {"A"} and by_object["B"] == {"B"}
+
+
+def _cube_pixels(p):
+    """Pixels of the cube (its diffuse colour is the default 0.8 grey)."""
+    return np.abs(p["DiffCol"] - 0.8).max(axis=-1) < 1e-4
+
+
+def test_camera_invisible_object_still_casts_shadows(scene):
+    cube = floor_and_cube(scene)
+    ref = harness.render_mdlc(scene, pixel_samples=4)
+    cube.visible_camera = False
+    hidden = harness.render_mdlc(scene, pixel_samples=4)
+    assert _cube_pixels(ref).sum() > 100 and _cube_pixels(hidden).sum() == 0
+    bpy.data.objects.remove(cube)
+    gone = harness.render_mdlc(scene, pixel_samples=4)
+    # Where the cube no longer hides the floor, its shadow still darkens it.
+    assert hidden["Combined"][..., :3].sum() < 0.95 * gone["Combined"][..., :3].sum()
+
+
+def test_shadow_invisible_object_casts_none(scene):
+    cube = floor_and_cube(scene)
+    ref = harness.render_mdlc(scene, pixel_samples=4)["Combined"]
+    cube.visible_shadow = False
+    lit = harness.render_mdlc(scene, pixel_samples=4)["Combined"]
+    assert lit[..., :3].sum() > 1.05 * ref[..., :3].sum()
+
+
+def test_holdout_cuts_a_hole(scene):
+    cube = floor_and_cube(scene)
+    ref = harness.render_mdlc(scene, pixel_samples=4)
+    inside = _cube_pixels(ref) & (ref["Combined"][..., 3] == 1)
+    cube.is_holdout = True
+    p = harness.render_mdlc(scene, pixel_samples=4)
+    assert inside.sum() > 100
+    assert np.all(p["Combined"][inside] == 0)
+
+
+@pytest.mark.parametrize("temperature", [2700.0, 6500.0])
+def test_light_colour_temperature_and_exposure(scene, temperature):
+    light = bpy.data.objects["Light"].data
+    light.color = (1.0, 0.5, 0.25)
+    light.use_temperature = True
+    light.temperature = temperature
+    light.exposure = 1.5
+    tint = np.array(light.temperature_color[:3])
+    assert light_color(light) == pytest.approx(np.array([1.0, 0.5, 0.25]) * tint * 2 ** 1.5)
+    # Blender's blackbody is normalised to unit Rec.709 luminance.
+    assert tint @ [0.2126, 0.7152, 0.0722] == pytest.approx(1.0, abs=2e-3)

@@ -1,0 +1,98 @@
+"""MDLC (exact method) against Cycles on the bundled and shared scenes.
+
+Prints a table and writes docs/validation.md and side-by-side pictures
+docs/images/validate_<scene>.png (left MDLC, right Cycles, AgX-like display
+by x / (1 + x) and sRGB gamma). Cycles: CPU, fixed seeds, no denoising,
+direct light only; the seed-to-seed difference is Cycles' own noise floor.
+
+    .venv/bin/python tools/validate_cycles.py [--resolution 96 54] [--cycles-spp 4096]
+"""
+import argparse
+import os
+import sys
+import time
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path[:0] = [os.path.join(REPO, "blender_tests"), os.path.join(REPO, "scenes"),
+                os.path.join(REPO, "core")]
+
+import numpy as np  # noqa: E402
+
+import bpy  # noqa: E402
+import harness  # noqa: E402
+import showcase  # noqa: E402
+
+
+def picture(path, ours, ref):
+    def display(x):
+        x = np.clip(x[..., :3], 0, None)
+        return (x / (1 + x)) ** (1 / 2.2)
+    img = np.concatenate([display(ours), display(ref)], axis=1)
+    img = np.repeat(np.repeat(img, 4, 0), 4, 1)
+    h, w = img.shape[:2]
+    im = bpy.data.images.new("validate", w, h)
+    im.pixels.foreach_set(np.concatenate([img, np.ones((h, w, 1))], -1).astype(np.float32).ravel())
+    im.filepath_raw = path
+    im.file_format = "PNG"
+    im.save()
+    bpy.data.images.remove(im)
+
+
+def scenes(res):
+    yield "default cube", lambda: (harness.factory_scene(res), harness.diffuse_materials())[0]
+    yield "showcase (each light type)", lambda: (harness.ensure_addon(), showcase.build(res))[1]
+    for name in ("gltfio_04_lights", "appleseed_duplis_06_dupli_lights",
+                 "appleseed_duplis_07_dupli_area_lights"):
+        def load(name=name):
+            s = harness.open_blend(os.path.join(harness.SHARED_SCENES, "blend", name + ".blend"), res)
+            harness.set_black_world(s)
+            harness.replace_with_principled()
+            harness.diffuse_materials()
+            return s
+        yield name, load
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--resolution", type=int, nargs=2, default=(96, 54))
+    ap.add_argument("--cycles-spp", type=int, default=4096)
+    ap.add_argument("--mdlc-spp", type=int, default=256)
+    args = ap.parse_args()
+    rows = []
+    for label, build in scenes(tuple(args.resolution)):
+        scene = build()
+        t0 = time.perf_counter()
+        ours = harness.render_mdlc(scene, pixel_samples=args.mdlc_spp, area_light_samples=256,
+                                   sphere_light_samples=64, sun_samples=64)["Combined"]
+        t1 = time.perf_counter()
+        ref = harness.render_cycles(scene, args.cycles_spp, seed=0)["Combined"]
+        t2 = time.perf_counter()
+        ref2 = harness.render_cycles(scene, args.cycles_spp, seed=1)["Combined"]
+        err = harness.relative_error(ours, ref)
+        floor = harness.relative_error(ref2, ref)
+        ratio = float(ours[..., :3].sum() / ref[..., :3].sum())
+        slug = label.split()[0].replace(" ", "_")
+        picture(os.path.join(REPO, "docs", "images", f"validate_{slug}.png"), ours, ref)
+        rows.append((label, err, floor, ratio, t1 - t0, t2 - t1, slug))
+        print(f"{label:40s} error {100 * err:5.2f}%  Cycles floor {100 * floor:5.2f}%  "
+              f"energy {ratio:.4f}  MDLC {t1 - t0:6.1f} s  Cycles {t2 - t1:6.1f} s", flush=True)
+    w, h = args.resolution
+    lines = ["# Validation against Cycles", "",
+             f"Written by `tools/validate_cycles.py` ({w}x{h} px, MDLC exact method "
+             f"{args.mdlc_spp} samples/pixel, Cycles {args.cycles_spp} samples/pixel, CPU, "
+             "direct light only, same Blackman-Harris 1.5 px filter, black world).",
+             "Error: mean absolute relative error over pixels brighter than 1% of the image "
+             "mean; floor: Cycles seed 0 against seed 1; energy: sum of MDLC / sum of Cycles.", "",
+             "| scene | error | Cycles floor | energy | MDLC s | Cycles s |",
+             "|---|---|---|---|---|---|"]
+    for label, err, floor, ratio, tm, tc, _ in rows:
+        lines.append(f"| {label} | {100 * err:.2f}% | {100 * floor:.2f}% | {ratio:.4f} | "
+                     f"{tm:.1f} | {tc:.1f} |")
+    lines += ["", "Left MDLC, right Cycles:", ""]
+    lines += [f"![{label}](images/validate_{slug}.png)" for label, *_, slug in rows]
+    with open(os.path.join(REPO, "docs", "validation.md"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+
+
+if __name__ == "__main__":
+    main()
