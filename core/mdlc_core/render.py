@@ -187,8 +187,8 @@ class Renderer:
                 for key, arr in flat.items():
                     arr[sl] = res[key]
                 cov = res["coverage"][:, 0]
-                a = cov if self.scene.film_transparent else 1.0 - res["holdout"][:, 0]
-                alpha[sl] = np.round(a, 6)  # weights sum to 1 only up to rounding
+                cover = cov if self.scene.film_transparent else 1.0 - res["holdout"][:, 0]
+                alpha[sl] = np.round(cover, 6)  # weights sum to 1 only up to rounding
                 depth[sl] = res["depth"]
                 self.stats.gather_points += res["gather"]
                 self.stats.eye_rays += res["rays"]
