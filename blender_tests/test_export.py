@@ -88,7 +88,11 @@ def test_shadow_invisible_object_casts_none(scene):
 def test_holdout_cuts_a_hole(scene):
     cube = floor_and_cube(scene)
     ref = harness.render_mdlc(scene, pixel_samples=4)
-    inside = _cube_pixels(ref) & (ref["Combined"][..., 3] == 1)
+    cube_px = _cube_pixels(ref)
+    inside = cube_px.copy()  # two pixels in from the silhouette: no floor samples
+    for dy in range(-2, 3):
+        for dx in range(-2, 3):
+            inside &= np.roll(np.roll(cube_px, dy, 0), dx, 1)
     cube.is_holdout = True
     p = harness.render_mdlc(scene, pixel_samples=4)
     assert inside.sum() > 100
