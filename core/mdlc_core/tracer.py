@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from embreex import mesh_construction, rtcore_scene
 
-from .parallel import map_ranges
+from .parallel import MIN_RANGE, cores_for_batch, map_ranges, split_ranges
 
 MISS = -1
 RAY_EPSILON = 2e-5  # origin offset per unit of coordinate magnitude
@@ -36,6 +36,10 @@ class _EmbreeScene:
             self._mesh = mesh_construction.TriangleMesh(
                 self.scene, np.ascontiguousarray(vertices, np.float32),
                 np.ascontiguousarray(triangles[tri_ids], np.int32))
+            # embreex commits (builds the BVH) on the first query; do it here,
+            # on one thread, rather than racing from the first parallel batch.
+            z = np.zeros((1, 3), np.float32)
+            self.scene.run(z, z + 1.0, dists=np.zeros(1, np.float32), query="OCCLUDED")
 
     def intersect(self, o, d, tmax):
         n = len(o)
@@ -60,9 +64,12 @@ class _EmbreeScene:
 
     def occluded(self, o, d, tmax):
         n = len(o)
-        out = np.zeros(n, bool)
         if self.empty or n == 0:
-            return out
+            return np.zeros(n, bool)
+        ranges = split_ranges(n, cores_for_batch(), MIN_RANGE)
+        if len(ranges) == 1:  # the common case on a band worker: one call, no copies
+            return self.scene.run(o, d, dists=tmax, query="OCCLUDED") != MISS
+        out = np.empty(n, bool)
 
         def run(a, b):
             out[a:b] = self.scene.run(o[a:b], d[a:b], dists=tmax[a:b], query="OCCLUDED") != MISS
@@ -91,8 +98,12 @@ class Tracer:
 
     @staticmethod
     def _prepare(o, d, tmax):
-        return (np.ascontiguousarray(o, np.float32), np.ascontiguousarray(d, np.float32),
-                np.ascontiguousarray(np.minimum(tmax, 3.0e38), np.float32))
+        """Contiguous float32 copies for Embree, one pass per array (none when
+        the caller already passes contiguous float32); tmax is clamped to the
+        largest finite float32 (Embree wants a finite tfar)."""
+        t = np.empty(len(tmax), np.float32)
+        np.minimum(tmax, 3.0e38, out=t, casting="unsafe")
+        return np.ascontiguousarray(o, np.float32), np.ascontiguousarray(d, np.float32), t
 
     def intersect(self, origins, directions, tmax):
         """Closest camera-visible hit: (triangle id or -1, t, u, v), where the
