@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 
 from .lights import LightPoints
-from .shading import pair_values
-from .tracer import Tracer, offset_origins
+from .shading import pair_terms
+from .tracer import Tracer, offset_origins, surface_steps
 
 PAIRS_PER_BLOCK = 1 << 18
 
@@ -16,27 +16,29 @@ def shade_exact(position: np.ndarray, normal: np.ndarray, geometric_normal: np.n
                 coefficient: np.ndarray, lights: LightPoints, tracer: Tracer) -> np.ndarray:
     """Radiance (N, 3) reaching the eye from N gather points.
 
-    coefficient (N, 3) is S_j * albedo / pi; normals face the eye.
+    coefficient (N, 3) is S_j * albedo / pi; normals face the eye. For a
+    block of B gather points the pair factors form a (B, M) matrix G; shadow
+    rays zero its occluded entries and the radiance is coefficient * (G @ I).
     """
     n, m = len(position), len(lights)
     out = np.zeros((n, 3))
     if n == 0 or m == 0:
         return out
+    every_light = np.arange(m)[None, :]
+    steps = surface_steps(position, geometric_normal)
     block = max(1, PAIRS_PER_BLOCK // m)
     for a in range(0, n, block):
         b = min(n, a + block)
-        gi = np.repeat(np.arange(a, b), m)
-        li = np.tile(np.arange(m), b - a)
-        value, w, dist = pair_values(position[gi], normal[gi], coefficient[gi], lights, li)
-        live = value.max(axis=1) > 0.0
-        if not live.any():
+        g, w, dist = pair_terms(position[a:b, None], normal[a:b, None], lights, every_light)
+        gi, li = np.nonzero(g > 0.0)
+        if len(gi) == 0:
             continue
-        gi, value, w, dist = gi[live], value[live], w[live], dist[live]
-        origins = offset_origins(position[gi], geometric_normal[gi], w)
+        wl = w[gi, li]
+        j = a + gi
+        origins = offset_origins(position[j], geometric_normal[j], wl, steps[j])
         # Shorten by the origin offset so the ray stops short of the light point.
-        tmax = dist * (1.0 - 1e-6) - 1e-6
-        blocked = tracer.occluded(origins, w, tmax)
-        value[blocked] = 0.0
-        for c in range(3):
-            out[:, c] += np.bincount(gi, weights=value[:, c], minlength=n)[:n]
+        tmax = dist[gi, li] * (1.0 - 1e-6) - 1e-6
+        blocked = tracer.occluded(origins, wl, tmax)
+        g[gi[blocked], li[blocked]] = 0.0
+        out[a:b] = coefficient[a:b] * (g @ lights.intensity)
     return out

@@ -15,14 +15,22 @@ MISS = -1
 RAY_EPSILON = 2e-5  # origin offset per unit of coordinate magnitude
 
 
-def offset_origins(points: np.ndarray, geometric_normals: np.ndarray,
-                   directions: np.ndarray) -> np.ndarray:
-    """Move ray origins off the surface they start on, to the side the ray
-    leaves by. The step scales with the coordinates' magnitude (float32
+def surface_steps(points: np.ndarray, geometric_normals: np.ndarray) -> np.ndarray:
+    """The offset (N, 3) that moves a ray origin off its surface: along the
+    geometric normal, scaled with the coordinates' magnitude (float32
     spacing) so it works for scenes of any size."""
     scale = 1.0 + np.abs(points).max(axis=1, keepdims=True)
-    side = np.where(np.einsum("ij,ij->i", geometric_normals, directions) >= 0.0, 1.0, -1.0)
-    return points + geometric_normals * (side[:, None] * RAY_EPSILON * scale)
+    return geometric_normals * (RAY_EPSILON * scale)
+
+
+def offset_origins(points: np.ndarray, geometric_normals: np.ndarray,
+                   directions: np.ndarray, steps: np.ndarray | None = None) -> np.ndarray:
+    """Move ray origins off the surface they start on, to the side the ray
+    leaves by; `steps` (from surface_steps) may be passed when precomputed."""
+    if steps is None:
+        steps = surface_steps(points, geometric_normals)
+    side = np.einsum("ij,ij->i", geometric_normals, directions) >= 0.0
+    return np.where(side[:, None], points + steps, points - steps)
 
 
 class _EmbreeScene:
