@@ -147,14 +147,13 @@ def discretise_light(light: Light, index: int, sampling: LightSampling) -> Light
             return _points(OMNI, centre[None], np.zeros(3), intensity, index, m, spot=spot)
         k = max(1, sampling.sphere)
         dirs = fibonacci_sphere(k, seed)
-        if light.soft_falloff:
-            # Cycles' soft falloff: E = I / (d^2 + r^2) facing the light. Points on
-            # the sphere with d^2 offset by r^2 match it within 0.2% for r < d / 10
-            # (the receiver cosine cancels the sphere average's r^2 / 3 d^2 term).
-            return _points(OMNI, centre + r * dirs, np.zeros(3), intensity / k, index, m,
-                           falloff_offset=r * r, spot=spot)
-        # A true sphere of radiance I / (pi r^2): cosine emitters over its surface.
-        return _points(ORIENTED, centre + r * dirs, dirs, intensity * 4.0 / k, index, m, spot=spot)
+        # A sphere of radiance I / (pi r^2): cosine emitters over its surface. Seen
+        # from any point, the lit cap projects to a uniform disk (Cycles samples
+        # the visible cap, or a facing disk with soft falloff), so penumbrae and
+        # spot edges match. Soft falloff, E = I / (d^2 + r^2), adds r^2 to d^2.
+        offset = r * r if light.soft_falloff else 0.0
+        return _points(ORIENTED, centre + r * dirs, dirs, intensity * 4.0 / k, index, m,
+                       falloff_offset=offset, spot=spot)
     if light.kind == "AREA":
         k = max(1, sampling.area)
         u_axis, v_axis = _axis(m, 0) * light.size, _axis(m, 1) * light.size_y
