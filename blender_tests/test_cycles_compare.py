@@ -31,33 +31,44 @@ def compare(scene, mdlc_spp, cycles_spp=CYCLES_SPP, **mdlc_settings):
 
 
 def test_default_cube(scene):
+    """Silhouettes against the black world dominate the error here: pixels
+    lit only through the filter's tails, where both renderers sample coverage."""
     harness.diffuse_materials()
     err, floor, ratio = compare(scene, mdlc_spp=256)
-    assert abs(ratio - 1) < 0.01
-    assert err < max(0.03, 2 * floor)
+    assert abs(ratio - 1) < 0.005
+    assert err < 0.03
 
 
 def test_each_light_type():
     harness.ensure_addon()
     scene = showcase.build(resolution=(64, 36))
-    err, floor, ratio = compare(scene, mdlc_spp=64, area_light_samples=256,
+    err, floor, ratio = compare(scene, mdlc_spp=64, area_light_samples=128,
                                 sphere_light_samples=64, sun_samples=64)
-    assert abs(ratio - 1) < 0.01
-    assert err < max(0.02, 2 * floor)
+    assert abs(ratio - 1) < 0.005
+    assert err < 0.02
 
 
 SHARED = harness.SHARED_SCENES
+# scene: (resolution, MDLC samples per pixel, Cycles samples, error bound)
+SHARED_CASES = {
+    "gltfio_04_lights": ((96, 54), 128, 4096, 0.02),
+    "appleseed_duplis_06_dupli_lights": ((64, 36), 128, 4096, None),  # noisy in Cycles
+    "appleseed_duplis_07_dupli_area_lights": ((64, 36), 128, 2048, 0.02),
+}
 
 
 @pytest.mark.skipif(not os.path.isdir(SHARED), reason="../shared/scenes not present")
-@pytest.mark.parametrize("name", ["gltfio_04_lights", "appleseed_duplis_06_dupli_lights",
-                                  "appleseed_duplis_07_dupli_area_lights"])
+@pytest.mark.parametrize("name", sorted(SHARED_CASES))
 def test_shared_scene(name):
-    scene = harness.open_blend(os.path.join(SHARED, "blend", name + ".blend"), (64, 36))
+    """Other people's scenes (materials replaced by diffuse Principled BSDFs)."""
+    res, spp, cycles_spp, bound = SHARED_CASES[name]
+    scene = harness.open_blend(os.path.join(SHARED, "blend", name + ".blend"), res)
     harness.set_black_world(scene)
     harness.replace_with_principled()
     harness.diffuse_materials()
-    err, floor, ratio = compare(scene, mdlc_spp=64, cycles_spp=1024, area_light_samples=256,
-                                sphere_light_samples=64, sun_samples=64)
-    assert abs(ratio - 1) < 0.02
-    assert err < max(0.02, 2 * floor)
+    err, floor, ratio = compare(scene, mdlc_spp=spp, cycles_spp=cycles_spp,
+                                area_light_samples=64, sphere_light_samples=64, sun_samples=64)
+    assert abs(ratio - 1) < 0.01
+    # Where Cycles' own noise exceeds 2%, MDLC must stay within 1.5x of it
+    # (the wrong sphere-light model measured 3x).
+    assert err < (bound if bound is not None else 1.5 * floor)

@@ -18,7 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .sampling import concentric_disk, fibonacci_sphere, stable_seed, stratified_square, uniform_cone
+from .sampling import (concentric_disk, projected_disk_ball, stable_seed, stratified_square,
+                       uniform_cone)
 from .scene import Light
 
 OMNI, ORIENTED, DIRECTIONAL = 0, 1, 2
@@ -146,13 +147,15 @@ def discretise_light(light: Light, index: int, sampling: LightSampling) -> Light
         if r <= 0.0:
             return _points(OMNI, centre[None], np.zeros(3), intensity, index, m, spot=spot)
         k = max(1, sampling.sphere)
-        dirs = fibonacci_sphere(k, seed)
-        # A sphere of radiance I / (pi r^2): cosine emitters over its surface. Seen
-        # from any point, the lit cap projects to a uniform disk (Cycles samples
-        # the visible cap, or a facing disk with soft falloff), so penumbrae and
-        # spot edges match. Soft falloff, E = I / (d^2 + r^2), adds r^2 to d^2.
+        # Cycles samples a sphere light's visible cap (or, with soft falloff, a
+        # disk facing the shaded point): seen from anywhere, a uniform disk of
+        # radius r. Points in the ball with density 1 / sqrt(r^2 - |p|^2) project
+        # to exactly that from every direction, and as omni points their total
+        # intensity is I whatever the direction. Soft falloff, E = I / (d^2 + r^2),
+        # adds r^2 to d^2; the true sphere (E = I / d^2) needs no offset.
+        pos = centre + r * projected_disk_ball(k, seed)
         offset = r * r if light.soft_falloff else 0.0
-        return _points(ORIENTED, centre + r * dirs, dirs, intensity * 4.0 / k, index, m,
+        return _points(OMNI, pos, np.zeros(3), intensity / k, index, m,
                        falloff_offset=offset, spot=spot)
     if light.kind == "AREA":
         k = max(1, sampling.area)

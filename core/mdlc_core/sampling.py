@@ -50,6 +50,32 @@ def fibonacci_sphere(count: int, seed: int) -> np.ndarray:
     return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
 
 
+def radical_inverse(i: np.ndarray) -> np.ndarray:
+    """Base-2 radical inverse (van der Corput) of non-negative integers."""
+    i = np.asarray(i, np.uint64)
+    out = np.zeros(i.shape)
+    scale = 0.5
+    while np.any(i):
+        out += (i & np.uint64(1)) * scale
+        i = i >> np.uint64(1)
+        scale *= 0.5
+    return out
+
+
+def projected_disk_ball(count: int, seed: int) -> np.ndarray:
+    """`count` points in the unit ball whose projection onto *any* plane is
+    uniform over the unit disk: radial density 1 / sqrt(1 - r^2) (with
+    r = sin t, t has density sin^2 t on [0, pi/2]). Directions follow the
+    Fibonacci sphere (z = 1 - 2 i / n, azimuth i / golden ratio), radii the
+    base-2 radical inverse of i, with a seeded rotation: a well-spread 3-D set
+    (the golden ratio again would correlate radius with azimuth). Shape (count, 3)."""
+    dirs = fibonacci_sphere(count, seed)
+    t_table = np.linspace(0.0, np.pi / 2, 2049)
+    cdf = (2.0 * t_table - np.sin(2.0 * t_table)) / np.pi
+    u = (radical_inverse(np.arange(count)) + rng(seed + 1).random()) % 1.0
+    return dirs * np.sin(np.interp(u, cdf, t_table))[:, None]
+
+
 def uniform_cone(count: int, cos_max: float, seed: int) -> np.ndarray:
     """`count` directions uniformly (by solid angle, stratified) inside the cone
     around +Z with half-angle acos(cos_max). Shape (count, 3)."""
