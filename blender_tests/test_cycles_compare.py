@@ -72,3 +72,24 @@ def test_shared_scene(name):
     # Where Cycles' own noise exceeds 2%, MDLC must stay within 1.5x of it
     # (the wrong sphere-light model measured 3x).
     assert err < (bound if bound is not None else 1.5 * floor)
+
+
+@pytest.mark.parametrize("soft_falloff", [True, False])
+def test_spot_edge_of_a_sphere_light(scene, soft_falloff):
+    """The penumbra of a spot cone cast by a light with a radius, across a
+    floor: its shape depends on how the sphere is discretised."""
+    bpy.data.objects.remove(bpy.data.objects["Cube"])
+    bpy.ops.mesh.primitive_plane_add(size=40)
+    harness.replace_with_principled()
+    harness.diffuse_materials()
+    scene.render.resolution_x, scene.render.resolution_y = 128, 8
+    light = bpy.data.objects["Light"]
+    light.data.type = "SPOT"
+    light.location, light.rotation_euler = (0, 0, 1.1), (0, 0, 0)
+    light.data.shadow_soft_size, light.data.use_soft_falloff = 0.1, soft_falloff
+    light.data.spot_size, light.data.spot_blend = 0.81, 0.15
+    cam = scene.camera
+    cam.location, cam.rotation_euler = (0, 0, 10), (0, 0, 0)
+    cam.data.type, cam.data.ortho_scale = "ORTHO", 1.32
+    err, floor, ratio = compare(scene, mdlc_spp=64, sphere_light_samples=256)
+    assert err < 0.01

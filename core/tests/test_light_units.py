@@ -93,3 +93,16 @@ def test_unnormalized_light_power():
     sc2 = floor_scene(A)
     sc2.lights.append(m.Light("a", "AREA", np.ones(3), 10.0 * 0.25, translate(0, 0, 3), size=0.5))
     assert centre(render(sc)) == pytest.approx(centre(render(sc2)), rel=1e-6)
+
+
+def test_sphere_points_project_to_a_uniform_disk():
+    """Seen from any direction, a sphere light's points cover a disk uniformly
+    (Cycles samples the visible cap or a facing disk)."""
+    from mdlc_core.sampling import projected_disk_ball
+    p = projected_disk_ball(4096, seed=7)
+    assert np.linalg.norm(p, axis=1).max() <= 1.0
+    for axis in np.eye(3)[[0, 2]].tolist() + [[0.6, 0.0, 0.8]]:
+        a = np.asarray(axis)
+        lateral = np.linalg.norm(p - np.outer(p @ a, a), axis=1)
+        for radius in (0.25, 0.5, 0.75):
+            assert np.mean(lateral < radius) == pytest.approx(radius ** 2, abs=0.01)
