@@ -131,7 +131,10 @@ class Renderer:
 
         w = s.weight[:, None]
         hit = s.hit[:, None]
-        first = np.arange(n) * spp
+        # Depth is not filtered (like Cycles' single-sample Z): take the sample
+        # nearest the pixel centre.
+        off2 = (x - np.repeat(px + 0.5, spp)) ** 2 + (y - np.repeat(py + 0.5, spp)) ** 2
+        first = np.argmin(off2.reshape(n, spp), axis=1) + np.arange(n) * spp
         return dict(
             rgb=per_pixel(radiance),
             coverage=per_pixel(w * (s.hit & ~s.holdout)[:, None]),
