@@ -41,8 +41,11 @@ PROBE = textwrap.dedent(r'''
     # add-on package of the checkout can be imported.
     sys.meta_path[:] = [f for f in sys.meta_path
                         if not getattr(f, "__module__", "").startswith("__editable__")]
+    # (The checkout's own virtual environment, e.g. REPO/.venv, stays: it is
+    # where bpy comes from.)
+    venv = sys.prefix
     sys.path[:] = [p for p in sys.path if "__editable__" not in p
-                   and not (os.path.isabs(p) and inside(p, REPO))]
+                   and (inside(p, venv) or not (os.path.isabs(p) and inside(p, REPO)))]
     out["checkout_importable"] = {
         name: importlib.util.find_spec(name) is not None for name in ("mdlc_core", "addon")}
 
@@ -92,7 +95,8 @@ PROBE = textwrap.dedent(r'''
             m: getattr(sys.modules.get(m), "__file__", None) for m in ("mdlc_core", "embreex")}
         out["checkout_modules_loaded"] = sorted(
             name for name, mod in list(sys.modules.items())
-            if isinstance(getattr(mod, "__file__", None), str) and inside(mod.__file__, REPO))
+            if isinstance(getattr(mod, "__file__", None), str) and inside(mod.__file__, REPO)
+            and not inside(mod.__file__, venv))
 
         scene = bpy.context.scene
         world = scene.world or bpy.data.worlds.new("World")
