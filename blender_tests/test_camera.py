@@ -57,6 +57,7 @@ def test_projection_matches_blender(scene, kind, fit, res, aspect, shift):
     ours = CameraModel(export_camera(scene, cam_ob, w, h)).project(pts)
     ref = blender_projection(scene, cam_ob, pts)
     err = np.abs(ours - ref).max()
+    print(f"{kind} {fit} {res} aspect {aspect} shift {shift}: max {err:.2e} px")
     assert err < 0.01, f"max projection difference {err:.4f} px"
 
 

@@ -56,13 +56,16 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--resolution", type=int, nargs=2, default=(96, 54))
     ap.add_argument("--cycles-spp", type=int, default=4096)
-    ap.add_argument("--mdlc-spp", type=int, default=256)
+    ap.add_argument("--mdlc-spp", type=int, default=128)
+    ap.add_argument("--area-points", type=int, default=64)
+    ap.add_argument("--convergence", type=int, nargs="*", default=[16, 64, 256, 1024])
     args = ap.parse_args()
     rows = []
     for label, build in scenes(tuple(args.resolution)):
         scene = build()
         t0 = time.perf_counter()
-        ours = harness.render_mdlc(scene, pixel_samples=args.mdlc_spp, area_light_samples=256,
+        ours = harness.render_mdlc(scene, pixel_samples=args.mdlc_spp,
+                                   area_light_samples=args.area_points,
                                    sphere_light_samples=64, sun_samples=64)["Combined"]
         t1 = time.perf_counter()
         ref = harness.render_cycles(scene, args.cycles_spp, seed=0)["Combined"]
@@ -76,6 +79,18 @@ def main():
         rows.append((label, err, floor, ratio, t1 - t0, t2 - t1, slug))
         print(f"{label:40s} error {100 * err:5.2f}%  Cycles floor {100 * floor:5.2f}%  "
               f"energy {ratio:.4f}  MDLC {t1 - t0:6.1f} s  Cycles {t2 - t1:6.1f} s", flush=True)
+    # Error against pixel samples on the default cube, whose silhouettes
+    # against the black world dominate its error.
+    scene = harness.factory_scene(tuple(args.resolution))
+    harness.diffuse_materials()
+    ref = harness.render_cycles(scene, args.cycles_spp, seed=0)["Combined"]
+    convergence = []
+    for spp in args.convergence:
+        t0 = time.perf_counter()
+        ours = harness.render_mdlc(scene, pixel_samples=spp)["Combined"]
+        convergence.append((spp, harness.relative_error(ours, ref), time.perf_counter() - t0))
+        print(f"default cube, {spp:5d} samples/pixel: error {100 * convergence[-1][1]:5.2f}%  "
+              f"{convergence[-1][2]:6.1f} s", flush=True)
     w, h = args.resolution
     lines = ["# Validation against Cycles", "",
              f"Written by `tools/validate_cycles.py` ({w}x{h} px, MDLC exact method "
@@ -88,6 +103,9 @@ def main():
     for label, err, floor, ratio, tm, tc, _ in rows:
         lines.append(f"| {label} | {100 * err:.2f}% | {100 * floor:.2f}% | {ratio:.4f} | "
                      f"{tm:.1f} | {tc:.1f} |")
+    lines += ["", "Default cube: MDLC error against its pixel samples (same Cycles reference):",
+              "", "| samples/pixel | error | MDLC s |", "|---|---|---|"]
+    lines += [f"| {spp} | {100 * err:.2f}% | {t:.1f} |" for spp, err, t in convergence]
     lines += ["", "Left MDLC, right Cycles:", ""]
     lines += [f"![{label}](images/validate_{slug}.png)" for label, *_, slug in rows]
     with open(os.path.join(REPO, "docs", "validation.md"), "w") as f:
