@@ -5,8 +5,6 @@ import numpy as np
 import pytest
 
 import bpy
-import harness
-from mathutils import Matrix
 
 from addon.export.camera import export_camera, render_size
 from mdlc_core.camera import CameraModel
