@@ -32,11 +32,12 @@ def compare(scene, mdlc_spp, cycles_spp=CYCLES_SPP, **mdlc_settings):
 
 def test_default_cube(scene):
     """Silhouettes against the black world dominate the error here: pixels
-    lit only through the filter's tails, where both renderers sample coverage."""
+    lit only through the filter's tails need many pixel samples (measured:
+    17% at 16, 6.6% at 64, 2.7% at 256, 1.0% at 1024 samples per pixel)."""
     harness.diffuse_materials()
-    err, floor, ratio = compare(scene, mdlc_spp=256)
+    err, floor, ratio = compare(scene, mdlc_spp=1024)
     assert abs(ratio - 1) < 0.005
-    assert err < 0.03
+    assert err < 0.02
 
 
 def test_each_light_type():

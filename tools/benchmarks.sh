@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Run the benchmarks and rewrite docs/benchmarks.md with their tables.
+#   tools/benchmarks.sh [--quick]
+# Ratios matter more than seconds: each benchmark measures its reference
+# (raw embreex, the exporter's stages) in the same run.
+source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
+out="$REPO/docs/benchmarks.md"
+quick="${1:-}"
+{
+    echo "# Benchmarks"
+    echo
+    echo "Written by \`tools/benchmarks.sh $quick\` on $(date -u +%Y-%m-%d), $(nproc) cores,"
+    echo "$(python -c 'import platform; print(platform.processor() or platform.machine())')."
+    echo
+    echo "## Shadow rays: the renderer's stage against raw embreex on the same rays"
+    echo
+    echo '```'
+    python "$REPO/tools/bench_rays.py" $quick
+    echo '```'
+    echo
+    echo "## Export of 1 M triangles"
+    echo
+    echo '```'
+    python "$REPO/tools/bench_export.py" $quick 2>&1 | grep -v "^[0-9][0-9]:[0-9][0-9]\."
+    echo '```'
+} > "$out.tmp" && mv "$out.tmp" "$out"
+echo "wrote $out"
