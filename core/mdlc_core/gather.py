@@ -2,9 +2,10 @@
 
 A pixel is discretised into `spp` eye rays stratified over its filter
 footprint, each weighted by the filter (weights sum to one per pixel). Rays
-that hit a surface become gather points; misses add the background outside the light sum.
-Later dimensions (lens, time, volume) extend this module with more arrays of
-the same length.
+that hit a surface become gather points; what eye rays see directly (light
+shapes, later the background) is added outside the light sum. Later
+dimensions (lens, time, volume) extend this module with more arrays of the
+same length.
 """
 from __future__ import annotations
 
