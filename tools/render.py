@@ -49,7 +49,11 @@ def main(argv=None) -> int:
     scene.render.filepath = output + ".exr"
     scene.render.use_file_extension = False
     t1 = time.perf_counter()
-    bpy.ops.render.render(write_still=True)
+    try:
+        bpy.ops.render.render(write_still=True)
+    except RuntimeError as e:  # the engine's error_set, or Blender's own checks
+        print(f"error: {str(e).replace('Error: ', '').strip()}", file=sys.stderr)
+        return 1
     t2 = time.perf_counter()
     if args.engine == "MDLC":
         if last_render["error"]:
