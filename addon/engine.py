@@ -39,18 +39,18 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
         timings = {}
         try:
             core_scene, region, report = export_scene(depsgraph, timings)
+            for w in report.warnings:
+                self.report({"WARNING"}, w)
+            last_render["warnings"] = list(report.warnings)
+            self.update_stats("", "MDLC | Preparing scene")
+            renderer = mdlc_core.Renderer(core_scene, render_settings(scene, region))
         except ExportError as e:
             self._fail(str(e))
             return
         except Exception as e:  # a bug: say so visibly instead of a black frame
             traceback.print_exc()
-            self._fail(f"MDLC could not export the scene: {type(e).__name__}: {e}")
+            self._fail(f"MDLC could not prepare the scene: {type(e).__name__}: {e}")
             return
-        for w in report.warnings:
-            self.report({"WARNING"}, w)
-        last_render["warnings"] = list(report.warnings)
-        self.update_stats("", "MDLC | Preparing scene")
-        renderer = mdlc_core.Renderer(core_scene, render_settings(scene, region))
         renderer.stats.seconds["export"] = time.perf_counter() - t0
         x0, y0, x1, y1 = renderer.region()
         # Blender's render result already covers just the border: (0, 0) is its corner.
