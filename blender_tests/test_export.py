@@ -110,3 +110,16 @@ def test_light_colour_temperature_and_exposure(scene, temperature):
     assert light_color(light) == pytest.approx(np.array([1.0, 0.5, 0.25]) * tint * 2 ** 1.5)
     # Blender's blackbody is normalised to unit Rec.709 luminance.
     assert tint @ [0.2126, 0.7152, 0.0722] == pytest.approx(1.0, abs=2e-3)
+
+
+def test_render_disabled_objects_are_not_rendered(scene):
+    """The render depsgraph leaves out objects disabled for rendering."""
+    from addon.engine import last_render
+    floor_and_cube(scene)
+    assert _cube_pixels(harness.render_mdlc(scene, pixel_samples=1)).sum() > 100
+    bpy.data.objects["Cube"].hide_render = True
+    bpy.data.objects["Light"].hide_render = True
+    p = harness.render_mdlc(scene, pixel_samples=1)
+    assert _cube_pixels(p).sum() == 0
+    assert p["Combined"][..., :3].max() == 0.0
+    assert any("no lights" in w for w in last_render["warnings"])
