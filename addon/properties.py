@@ -21,6 +21,9 @@ class MDLCSceneSettings(bpy.types.PropertyGroup):
     sun_samples: IntProperty(
         name="Sun Points", default=16, min=1, soft_max=256,
         description="Directions each sun with an angle is split into")
+    emission_samples: IntProperty(
+        name="Emission Points", default=256, min=0, soft_max=16384,
+        description="Light points shared by all emissive surfaces, in proportion to power")
     seed: IntProperty(name="Seed", default=0, min=0,
                       description="Seed of the sample patterns")
 

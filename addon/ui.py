@@ -29,6 +29,7 @@ class MDLC_PT_sampling(bpy.types.Panel):
         col.prop(s, "area_light_samples", text="Area")
         col.prop(s, "sphere_light_samples", text="Sphere")
         col.prop(s, "sun_samples", text="Sun")
+        col.prop(s, "emission_samples", text="Emission")
         layout.prop(s, "seed")
         layout.prop(context.scene.render, "filter_size", text="Filter Width")
 

@@ -94,3 +94,21 @@ def test_spot_edge_of_a_sphere_light(scene, soft_falloff):
     cam.data.type, cam.data.ortho_scale = "ORTHO", 1.32
     err, floor, ratio = compare(scene, mdlc_spp=64, sphere_light_samples=256)
     assert err < 0.01
+
+
+def test_emissive_mesh_lights_the_scene(scene):
+    """An emissive plane (Principled emission) over the cube, no lamps."""
+    scene.render.resolution_x, scene.render.resolution_y = 64, 36
+    bpy.data.objects.remove(bpy.data.objects["Light"])
+    bpy.ops.mesh.primitive_plane_add(size=20, location=(0, 0, -1))
+    bpy.context.object.data.materials.append(harness.diffuse_material("Floor", (0.6, 0.6, 0.6)))
+    bpy.ops.mesh.primitive_plane_add(size=1.5, location=(1.5, -1.0, 2.5))
+    lamp = harness.diffuse_material("Lamp", (0.0, 0.0, 0.0))
+    bsdf = lamp.node_tree.nodes["Principled BSDF"]
+    bsdf.inputs["Emission Color"].default_value = (1.0, 0.8, 0.6, 1)
+    bsdf.inputs["Emission Strength"].default_value = 8.0
+    bpy.context.object.data.materials.append(lamp)
+    harness.diffuse_materials()
+    err, floor, ratio = compare(scene, mdlc_spp=256, cycles_spp=1024, emission_samples=256)
+    assert abs(ratio - 1) < 0.01
+    assert err < max(0.02, 1.5 * floor)

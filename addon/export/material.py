@@ -1,9 +1,11 @@
-"""Blender materials -> diffuse mdlc_core.Material, with image textures.
+"""Blender materials -> diffuse, emissive mdlc_core.Material, with image
+textures.
 
 Read from the node tree: Principled BSDF 'Base Color' or Diffuse BSDF
-'Color', a constant or an Image Texture feeding it. Anything else falls back
-to the viewport colour with a warning. Missing images render magenta, as in
-Cycles.
+'Color', a constant or an Image Texture feeding it; emission from an Emission
+shader or Principled 'Emission Color' x 'Emission Strength' (radiance, as in
+Cycles). Anything else falls back to the viewport colour with a warning.
+Missing images render magenta, as in Cycles.
 """
 import numpy as np
 from mdlc_core.scene import Material, Texture
@@ -58,24 +60,45 @@ class MaterialExporter:
         shader = _linked_node(surface) if surface is not None else None
         if shader is None:
             return Material(mat.name, np.zeros(3, np.float32))  # no surface: black, as Cycles
+        if shader.type == "EMISSION":
+            return Material(mat.name, np.zeros(3, np.float32),
+                            emission=self._emission(mat, shader, "Color", "Strength"))
         if shader.type not in _SHADERS:
             self.report.warn(f"Material '{mat.name}': the {shader.bl_label} shader is not "
                              "supported yet; rendered as diffuse with its viewport colour")
             return fallback
+        emission = np.zeros(3, np.float32)
         if shader.type == "BSDF_PRINCIPLED":
             self._check_principled(mat, shader)
+            emission = self._emission(mat, shader, "Emission Color", "Emission Strength")
         socket = shader.inputs[_SHADERS[shader.type]]
         color = np.array(socket.default_value[:3], np.float32)
         source = _linked_node(socket)
         if source is None:
-            return Material(mat.name, color)
+            return Material(mat.name, color, emission=emission)
         if source.type == "TEX_IMAGE":
-            return Material(mat.name, np.ones(3, np.float32), self._texture(mat, source))
+            return Material(mat.name, np.ones(3, np.float32), self._texture(mat, source),
+                            emission=emission)
         if source.type == "RGB":
-            return Material(mat.name, np.array(source.outputs[0].default_value[:3], np.float32))
+            return Material(mat.name, np.array(source.outputs[0].default_value[:3], np.float32),
+                            emission=emission)
         self.report.warn(f"Material '{mat.name}': a {source.bl_label} node drives "
                          f"'{socket.name}'; MDLC uses the socket's own colour")
-        return Material(mat.name, color)
+        return Material(mat.name, color, emission=emission)
+
+    def _emission(self, mat, node, color_name, strength_name) -> np.ndarray:
+        """Emitted radiance colour x strength (W m^-2 sr^-1), from the sockets'
+        own values (a warning if nodes drive them)."""
+        color, strength = node.inputs[color_name], node.inputs[strength_name]
+        if color.is_linked or strength.is_linked:
+            self.report.warn(f"Material '{mat.name}': nodes driving its emission are not "
+                             "supported yet; using the sockets' own values")
+        value = np.array(color.default_value[:3], np.float64) * float(strength.default_value)
+        if not np.isfinite(value).all() or (value < 0).any():
+            self.report.warn(f"Material '{mat.name}': emission must be finite and "
+                             "non-negative; ignored")
+            return np.zeros(3, np.float32)
+        return value.astype(np.float32)
 
     def _check_principled(self, mat, node):
         metallic = node.inputs["Metallic"]

@@ -12,6 +12,23 @@ from .tracer import Tracer, offset_origins, surface_steps
 PAIRS_PER_BLOCK = 1 << 18
 
 
+def shadow_rays(position, geometric_normal, steps, w, dist, target):
+    """Shadow rays (origins, unit directions, tmax) for pairs: off the gather
+    point's surface, aimed from there at the light point (a parallel shift
+    could graze past a light point that sits just off an emitting surface),
+    stopping just short of it. Directional lights (dist = inf) keep w."""
+    origins = offset_origins(position, geometric_normal, w, steps)
+    positional = np.isfinite(dist)
+    if positional.any():
+        v = target[positional] - origins[positional]
+        d = np.linalg.norm(v, axis=1)
+        w = w.copy()
+        dist = dist.copy()
+        w[positional] = v / np.maximum(d, 1e-30)[:, None]
+        dist[positional] = d
+    return origins, w, dist * (1.0 - 1e-6) - 1e-6
+
+
 def shade_exact(position: np.ndarray, normal: np.ndarray, geometric_normal: np.ndarray,
                 coefficient: np.ndarray, lights: LightPoints, tracer: Tracer) -> np.ndarray:
     """Radiance (N, 3) reaching the eye from N gather points.
@@ -33,11 +50,9 @@ def shade_exact(position: np.ndarray, normal: np.ndarray, geometric_normal: np.n
         gi, li = np.nonzero(g > 0.0)
         if len(gi) == 0:
             continue
-        wl = w[gi, li]
         j = a + gi
-        origins = offset_origins(position[j], geometric_normal[j], wl, steps[j])
-        # Shorten by the origin offset so the ray stops short of the light point.
-        tmax = dist[gi, li] * (1.0 - 1e-6) - 1e-6
+        origins, wl, tmax = shadow_rays(position[j], geometric_normal[j], steps[j],
+                                        w[gi, li], dist[gi, li], lights.position[li])
         blocked = tracer.occluded(origins, wl, tmax)
         g[gi[blocked], li[blocked]] = 0.0
         out[a:b] = coefficient[a:b] * (g @ lights.intensity)

@@ -28,8 +28,8 @@ class EyeSamples:
     pixel: index of the sample's pixel within the band.
     weight: S_j, the normalised filter weight.
     hit: bool; for hits: position, normal (shading, facing the eye),
-    geometric_normal (facing the eye), albedo, depth (view-axis distance),
-    holdout (bool).
+    geometric_normal (facing the eye), albedo, emission (radiance the
+    surface emits towards the eye), depth (view-axis distance), holdout (bool).
     """
     pixel: np.ndarray
     weight: np.ndarray
@@ -41,6 +41,7 @@ class EyeSamples:
     normal: np.ndarray
     geometric_normal: np.ndarray
     albedo: np.ndarray
+    emission: np.ndarray
     depth: np.ndarray
     holdout: np.ndarray
     backface: np.ndarray
@@ -80,6 +81,7 @@ def trace_eye_samples(camera: CameraModel, geometry: Geometry, materials: Materi
     normal = np.zeros((n, 3))
     gnormal = np.zeros((n, 3))
     albedo = np.zeros((n, 3))
+    emission = np.zeros((n, 3))
     depth = np.full(n, np.inf)
     holdout = np.zeros(n, bool)
     backface = np.zeros(n, bool)
@@ -104,11 +106,11 @@ def trace_eye_samples(camera: CameraModel, geometry: Geometry, materials: Materi
         normal[hit] = ns
         gnormal[hit] = ng
         albedo[hit] = materials.albedo(geometry.tri_material[th], uv)
+        emission[hit] = materials.emitted(geometry.tri_material[th])
         depth[hit] = camera.depth(p)
         holdout[hit] = geometry.holdout_mask[th]
         backface[hit] = back
     return EyeSamples(pixel=pixel, weight=np.asarray(weight, np.float64), hit=hit,
-                      origin=o, direction=d,
-                      t=np.where(hit, t, np.inf), position=position, normal=normal,
-                      geometric_normal=gnormal, albedo=albedo, depth=depth, holdout=holdout,
-                      backface=backface)
+                      origin=o, direction=d, t=np.where(hit, t, np.inf), position=position,
+                      normal=normal, geometric_normal=gnormal, albedo=albedo,
+                      emission=emission, depth=depth, holdout=holdout, backface=backface)

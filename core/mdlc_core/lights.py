@@ -32,6 +32,7 @@ class LightSampling:
     area: int = 64
     sphere: int = 16
     sun: int = 16
+    emission: int = 256  # for all emissive surfaces of the scene together
     seed: int = 0
 
 
@@ -72,8 +73,11 @@ class LightPoints:
                              for f in LightPoints.__dataclass_fields__))
 
 
-def _points(kind, position, normal, intensity, source, light_to_world=None,
-            falloff_offset=0.0, spot=None, spread=None) -> LightPoints:
+def make_points(kind, position, normal, intensity, source, light_to_world=None,
+                falloff_offset=0.0, spot=None, spread=None) -> LightPoints:
+    """LightPoints of one kind at `position` (N, 3); normal and intensity are
+    per point or shared; spot = (cos_half, smooth) with light_to_world's
+    linear part as the cone frame; spread = (tan_half, norm)."""
     n = len(position)
     cos_half, smooth = NO_SPOT, 0.0
     to_local = np.broadcast_to(np.eye(3), (n, 3, 3))
@@ -145,7 +149,7 @@ def discretise_light(light: Light, index: int, sampling: LightSampling) -> Light
         intensity = rgb / (4.0 * np.pi)
         r = float(light.radius)
         if r <= 0.0:
-            return _points(OMNI, centre[None], np.zeros(3), intensity, index, m, spot=spot)
+            return make_points(OMNI, centre[None], np.zeros(3), intensity, index, m, spot=spot)
         k = max(1, sampling.sphere)
         # Cycles samples a sphere light's visible cap (or, with soft falloff, a
         # disk facing the shaded point): seen from anywhere, a uniform disk of
@@ -155,8 +159,8 @@ def discretise_light(light: Light, index: int, sampling: LightSampling) -> Light
         # adds r^2 to d^2; the true sphere (E = I / d^2) needs no offset.
         pos = centre + r * projected_disk_ball(k, seed)
         offset = r * r if light.soft_falloff else 0.0
-        return _points(OMNI, pos, np.zeros(3), intensity / k, index, m,
-                       falloff_offset=offset, spot=spot)
+        return make_points(OMNI, pos, np.zeros(3), intensity / k, index, m,
+                           falloff_offset=offset, spot=spot)
     if light.kind == "AREA":
         k = max(1, sampling.area)
         u_axis, v_axis = _axis(m, 0) * light.size, _axis(m, 1) * light.size_y
@@ -173,14 +177,14 @@ def discretise_light(light: Light, index: int, sampling: LightSampling) -> Light
         pos = centre + local[:, :1] * u_axis + local[:, 1:] * v_axis
         normal = _unit(-_axis(m, 2))
         # Radiance P / (pi A); each of k points carries L A / k along its normal.
-        return _points(ORIENTED, pos, normal, rgb / (np.pi * k), index, m,
-                       spread=spread_parameters(light.spread))
+        return make_points(ORIENTED, pos, normal, rgb / (np.pi * k), index, m,
+                           spread=spread_parameters(light.spread))
     if light.kind == "SUN":
         towards = _unit(_axis(m, 2))
         half = 0.5 * float(light.angle)
         k = max(1, sampling.sun) if half > 0 else 1
         if half <= 0:
-            return _points(DIRECTIONAL, towards[None], np.zeros(3), rgb, index)
+            return make_points(DIRECTIONAL, towards[None], np.zeros(3), rgb, index)
         local = uniform_cone(k, np.cos(half), seed)
         # Orthonormal frame around `towards`.
         helper = np.array([1.0, 0, 0]) if abs(towards[0]) < 0.9 else np.array([0, 1.0, 0])
@@ -189,7 +193,7 @@ def discretise_light(light: Light, index: int, sampling: LightSampling) -> Light
         dirs = local[:, :1] * t1 + local[:, 1:2] * t2 + local[:, 2:] * towards
         # Disc radiance S / (pi sin^2 h) over solid angle 2 pi (1 - cos h), split in k.
         weight = 2.0 / (k * (1.0 + np.cos(half)))
-        return _points(DIRECTIONAL, dirs, np.zeros(3), rgb * weight, index)
+        return make_points(DIRECTIONAL, dirs, np.zeros(3), rgb * weight, index)
     raise ValueError(f"unknown light kind {light.kind!r}")
 
 

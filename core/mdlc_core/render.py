@@ -21,7 +21,8 @@ from .emitters import emitted_radiance
 from .exact import shade_exact
 from .gather import pixel_sample_positions, trace_eye_samples
 from .geometry import build_geometry
-from .lights import LightSampling, discretise_lights
+from .emissive import emissive_light_points
+from .lights import LightPoints, LightSampling, discretise_lights
 from .materials import MaterialTable
 from .pixel_filter import PixelFilter
 from .scene import Scene
@@ -97,7 +98,11 @@ class Renderer:
         self.tracer = Tracer(g.vertices, g.triangles, g.camera_mask, g.shadow_mask)
         t2 = time.perf_counter()
         self.materials = MaterialTable(scene)
-        self.lights = discretise_lights(scene.lights, settings.lights)
+        sampling = settings.lights
+        self.lights = LightPoints.concatenate([
+            discretise_lights(scene.lights, sampling),
+            emissive_light_points(self.geometry, self.materials, sampling.emission,
+                                  sampling.seed)])
         self.stats.light_points = len(self.lights)
         self.filter = PixelFilter(settings.filter_type, settings.filter_width)
         t3 = time.perf_counter()
@@ -121,7 +126,7 @@ class Renderer:
         radiance = np.zeros((len(x), 3))
         radiance[lit] = shade_exact(s.position[lit], s.normal[lit], s.geometric_normal[lit],
                                     coefficient, self.lights, self.tracer)
-        direct = emitted_radiance(self.scene.lights, s.origin, s.direction, s.t)
+        direct = emitted_radiance(self.scene.lights, s.origin, s.direction, s.t) + s.emission
         radiance += direct * s.weight[:, None] * ~s.holdout[:, None]
         n = len(px)
 

@@ -66,14 +66,17 @@ class Texture:
 
 @dataclass
 class Material:
-    """A diffuse (Lambertian) material.
+    """A diffuse (Lambertian) material, optionally emissive.
 
     base_color: linear RGB reflectance, multiplied by `texture` when set.
     texture: index into Scene.textures, or -1.
+    emission: emitted radiance, W/(m^2 sr) per RGB channel, from both sides
+    (Cycles: colour x strength).
     """
     name: str
     base_color: np.ndarray = field(default_factory=lambda: np.full(3, 0.8, np.float32))
     texture: int = -1
+    emission: np.ndarray = field(default_factory=lambda: np.zeros(3, np.float32))
 
 
 @dataclass

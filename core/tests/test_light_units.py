@@ -106,3 +106,33 @@ def test_sphere_points_project_to_a_uniform_disk():
         lateral = np.linalg.norm(p - np.outer(p @ a, a), axis=1)
         for radius in (0.25, 0.5, 0.75):
             assert np.mean(lateral < radius) == pytest.approx(radius ** 2, abs=0.01)
+
+
+def test_emissive_quad_equals_an_area_light():
+    """A quad of emitted radiance L and area A lights the floor like a
+    one-sided area light of power pi L A (and is seen with radiance L)."""
+    from scenes import plane
+    L, side, h = 4.0, 0.6, 1.2
+    emitter = translate(0, 0, h)  # an area light emits along local -Z: down
+
+    def scene_with(emissive):
+        sc = floor_scene(A, ortho_scale=0.2)
+        if emissive:
+            sc.meshes.append(plane(side, name="lamp"))
+            sc.materials.append(m.Material("lamp", np.zeros(3, np.float32),
+                                           emission=np.full(3, L, np.float32)))
+            sc.instances.append(m.Instance(1, emitter, np.array([1]), visible_camera=False))
+        else:
+            sc.lights.append(m.Light("a", "AREA", np.ones(3), np.pi * L * side ** 2, emitter,
+                                     size=side, visible_camera=False))
+        return sc
+
+    lit = centre(render(scene_with(True), emission=1024))
+    ref = centre(render(scene_with(False), area=1024))
+    assert lit == pytest.approx(ref, rel=0.01)
+    seen = floor_scene(A, ortho_scale=0.2)
+    seen.meshes.append(plane(4.0, name="lamp"))
+    seen.materials.append(m.Material("lamp", np.zeros(3, np.float32),
+                                     emission=np.full(3, L, np.float32)))
+    seen.instances.append(m.Instance(1, translate(0, 0, 1), np.array([1])))
+    assert centre(render(seen)) == pytest.approx(np.full(3, L), rel=1e-6)
