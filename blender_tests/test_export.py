@@ -123,3 +123,17 @@ def test_render_disabled_objects_are_not_rendered(scene):
     assert _cube_pixels(p).sum() == 0
     assert p["Combined"][..., :3].max() == 0.0
     assert any("no lights" in w for w in last_render["warnings"])
+
+
+def test_unrendered_features_are_reported(scene):
+    from addon.engine import last_render
+    scene.camera.data.dof.use_dof = True
+    scene.render.use_motion_blur = True
+    mat = bpy.data.objects["Cube"].active_material
+    nodes = mat.node_tree.nodes
+    vol = nodes.new("ShaderNodeVolumePrincipled")
+    out = next(n for n in nodes if n.type == "OUTPUT_MATERIAL")
+    mat.node_tree.links.new(vol.outputs[0], out.inputs["Volume"])
+    harness.render_mdlc(scene, pixel_samples=1)
+    said = " ".join(last_render["warnings"])
+    assert "Depth of field" in said and "Motion blur" in said and "volumes" in said

@@ -56,6 +56,10 @@ class MaterialExporter:
         fallback = Material(mat.name, np.array(mat.diffuse_color[:3], np.float32))
         if not mat.use_nodes or mat.node_tree is None:
             return fallback
+        volume = next((n.inputs["Volume"] for n in mat.node_tree.nodes
+                       if n.type == "OUTPUT_MATERIAL" and n.is_active_output), None)
+        if volume is not None and volume.is_linked:
+            self.report.warn(f"Material '{mat.name}': volumes are not rendered by MDLC yet")
         surface = _output_surface(mat.node_tree)
         shader = _linked_node(surface) if surface is not None else None
         if shader is None:

@@ -124,9 +124,20 @@ def export_scene(depsgraph, timings: dict | None = None):
         report.warn("The scene has no lights that emit: the image is black apart "
                     "from visible light shapes. Add a light or give one some power")
     _check_world(bscene, report)
+    _check_unsupported(bscene, report)
     if timings is not None:
         timings.update(meshes=t_mesh, objects=t1 - t0 - t_mesh)
     return scene, border_region(bscene, width, height), report
+
+
+def _check_unsupported(bscene, report):
+    """Scene features MDLC does not render yet: say so instead of silently
+    ignoring them."""
+    cam = bscene.camera.data
+    if cam.dof.use_dof:
+        report.warn("Depth of field is not rendered by MDLC yet: the camera is a pinhole")
+    if bscene.render.use_motion_blur:
+        report.warn("Motion blur is not rendered by MDLC yet: objects are frozen at the frame")
 
 
 def _check_world(bscene, report):
