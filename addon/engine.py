@@ -21,7 +21,8 @@ def render_settings(scene, region) -> mdlc_core.RenderSettings:
         pixel_samples=s.pixel_samples, filter_type="BLACKMAN_HARRIS",
         filter_width=r.filter_size, region=region, seed=s.seed,
         lights=LightSampling(area=s.area_light_samples, sphere=s.sphere_light_samples,
-                             sun=s.sun_samples, emission=s.emission_samples, seed=s.seed))
+                             sun=s.sun_samples, emission=s.emission_samples,
+                             world=s.world_samples, seed=s.seed))
 
 
 class MDLCRenderEngine(bpy.types.RenderEngine):

@@ -24,6 +24,9 @@ class MDLCSceneSettings(bpy.types.PropertyGroup):
     emission_samples: IntProperty(
         name="Emission Points", default=256, min=0, soft_max=16384,
         description="Light points shared by all emissive surfaces, in proportion to power")
+    world_samples: IntProperty(
+        name="World Directions", default=64, min=1, soft_max=4096,
+        description="Directional light points a uniform world background becomes")
     seed: IntProperty(name="Seed", default=0, min=0,
                       description="Seed of the sample patterns")
 

@@ -30,6 +30,7 @@ class MDLC_PT_sampling(bpy.types.Panel):
         col.prop(s, "sphere_light_samples", text="Sphere")
         col.prop(s, "sun_samples", text="Sun")
         col.prop(s, "emission_samples", text="Emission")
+        col.prop(s, "world_samples", text="World")
         layout.prop(s, "seed")
         layout.prop(context.scene.render, "filter_size", text="Filter Width")
 

@@ -112,3 +112,15 @@ def test_emissive_mesh_lights_the_scene(scene):
     err, floor, ratio = compare(scene, mdlc_spp=256, cycles_spp=1024, emission_samples=256)
     assert abs(ratio - 1) < 0.01
     assert err < max(0.02, 1.5 * floor)
+
+
+def test_default_scene_with_its_world():
+    """F12 on the factory startup scene: its grey world lights the cube too."""
+    harness.ensure_addon()
+    bpy.ops.wm.read_factory_settings(use_empty=False)
+    scene = bpy.context.scene
+    scene.render.resolution_x, scene.render.resolution_y = 64, 36
+    harness.diffuse_materials()
+    err, floor, ratio = compare(scene, mdlc_spp=1024, cycles_spp=1024, world_samples=256)
+    assert abs(ratio - 1) < 0.01
+    assert err < max(0.02, 1.5 * floor)

@@ -120,10 +120,11 @@ def export_scene(depsgraph, timings: dict | None = None):
     if not scene.instances:
         raise ExportError("Nothing to render: the scene has no visible geometry "
                           "(check the objects' render visibility)")
-    if not scene.lights:
+    scene.world_color = world_radiance(bscene, report)
+    emissive = any(np.any(m.emission > 0) for m in scene.materials)
+    if not scene.lights and not emissive and not np.any(scene.world_color > 0):
         report.warn("The scene has no lights that emit: the image is black apart "
                     "from visible light shapes. Add a light or give one some power")
-    _check_world(bscene, report)
     _check_unsupported(bscene, report)
     if timings is not None:
         timings.update(meshes=t_mesh, objects=t1 - t0 - t_mesh)
@@ -140,20 +141,25 @@ def _check_unsupported(bscene, report):
         report.warn("Motion blur is not rendered by MDLC yet: objects are frozen at the frame")
 
 
-def _check_world(bscene, report):
+def world_radiance(bscene, report) -> np.ndarray:
+    """The world as a uniform background radiance (Background colour x
+    strength, or the world colour without nodes). Textured or node-driven
+    worlds are not supported yet: warned, and black."""
     world = bscene.world
     if world is None:
-        return
-    color = np.array(world.color[:3])
-    if world.use_nodes and world.node_tree is not None:
-        bg = next((n for n in world.node_tree.nodes if n.type == "BACKGROUND"), None)
-        if bg is not None:
-            strength = bg.inputs["Strength"].default_value
-            color = np.array(bg.inputs["Color"].default_value[:3]) * strength
-            if bg.inputs["Color"].is_linked or bg.inputs["Strength"].is_linked:
-                color = np.ones(3)
-        else:
-            color = np.zeros(3)
-    if np.any(color > 0):
-        report.warn("World lighting is not rendered by MDLC yet: the world is treated "
-                    "as black")
+        return np.zeros(3)
+    tree = world.node_tree if world.use_nodes else None
+    if tree is None:
+        return np.array(world.color[:3], np.float64)
+    output = next((n for n in tree.nodes if n.type == "OUTPUT_WORLD" and n.is_active_output),
+                  None)
+    surface = output.inputs["Surface"] if output is not None else None
+    node = surface.links[0].from_node if surface is not None and surface.is_linked else None
+    if node is None:
+        return np.zeros(3)
+    if node.type != "BACKGROUND" or any(i.is_linked for i in node.inputs):
+        report.warn("Only a uniform world colour is rendered by MDLC yet (no textures or "
+                    "node networks): the world is treated as black")
+        return np.zeros(3)
+    color = np.array(node.inputs["Color"].default_value[:3], np.float64)
+    return np.maximum(color * float(node.inputs["Strength"].default_value), 0.0)

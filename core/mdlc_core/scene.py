@@ -155,6 +155,10 @@ class Scene:
     textures: list[Texture] = field(default_factory=list)
     lights: list[Light] = field(default_factory=list)
     film_transparent: bool = False
+    world_color: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    """Radiance of a uniform world background, W/(m^2 sr) per RGB channel:
+    it lights the scene from every direction and is what eye rays that miss
+    see (unless the film is transparent)."""
 
     @property
     def triangle_count(self) -> int:

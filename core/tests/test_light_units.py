@@ -136,3 +136,17 @@ def test_emissive_quad_equals_an_area_light():
                                      emission=np.full(3, L, np.float32)))
     seen.instances.append(m.Instance(1, translate(0, 0, 1), np.array([1])))
     assert centre(render(seen)) == pytest.approx(np.full(3, L), rel=1e-6)
+
+
+def test_uniform_world():
+    """Under a uniform sky of radiance L an open floor gets E = pi L, so its
+    radiance is albedo * L; eye rays that miss see L."""
+    sc = floor_scene(A)
+    sc.world_color = np.array([0.5, 1.0, 2.0])
+    got = centre(render(sc, world=1024))
+    assert got == pytest.approx(A * sc.world_color, rel=5e-3)
+    sky = floor_scene(A)
+    sky.instances.clear()
+    sky.meshes.clear()
+    sky.world_color = np.array([0.5, 1.0, 2.0])
+    assert centre(render(sky)) == pytest.approx(sky.world_color, rel=1e-9)
