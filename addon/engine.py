@@ -14,12 +14,21 @@ from .export import ExportError, export_scene
 last_render = {"error": None, "warnings": [], "stats": None}
 
 
+def pixel_filter(scene) -> tuple[str, float]:
+    """The scene's pixel filter as Cycles reads it (Film > Pixel Filter),
+    so both engines filter alike; Blender's own filter_size without Cycles."""
+    cycles = getattr(scene, "cycles", None)
+    if cycles is not None and hasattr(cycles, "pixel_filter_type"):
+        return cycles.pixel_filter_type, float(cycles.filter_width)
+    return "BLACKMAN_HARRIS", float(scene.render.filter_size)
+
+
 def render_settings(scene, region) -> mdlc_core.RenderSettings:
     s = scene.mdlc
-    r = scene.render
+    kind, width = pixel_filter(scene)
     return mdlc_core.RenderSettings(
-        pixel_samples=s.pixel_samples, filter_type="BLACKMAN_HARRIS",
-        filter_width=r.filter_size, region=region, seed=s.seed,
+        pixel_samples=s.pixel_samples, filter_type=kind,
+        filter_width=width, region=region, seed=s.seed,
         lights=LightSampling(area=s.area_light_samples, sphere=s.sphere_light_samples,
                              sun=s.sun_samples, emission=s.emission_samples,
                              world=s.world_samples, seed=s.seed))

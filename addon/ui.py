@@ -32,7 +32,11 @@ class MDLC_PT_sampling(bpy.types.Panel):
         col.prop(s, "emission_samples", text="Emission")
         col.prop(s, "world_samples", text="World")
         layout.prop(s, "seed")
-        layout.prop(context.scene.render, "filter_size", text="Filter Width")
+        cycles = getattr(context.scene, "cycles", None)
+        if cycles is not None and hasattr(cycles, "pixel_filter_type"):
+            col = layout.column(heading="Pixel Filter")
+            col.prop(cycles, "pixel_filter_type", text="Type")
+            col.prop(cycles, "filter_width", text="Width")
 
 
 class MDLC_PT_passes(bpy.types.Panel):

@@ -114,13 +114,20 @@ def test_emissive_mesh_lights_the_scene(scene):
     assert err < max(0.02, 1.5 * floor)
 
 
-def test_default_scene_with_its_world():
-    """F12 on the factory startup scene: its grey world lights the cube too."""
+@pytest.mark.parametrize("pixel_filter", [("BLACKMAN_HARRIS", 1.5), ("GAUSSIAN", 2.0),
+                                          ("BOX", 1.0)])
+def test_default_scene_with_its_world(pixel_filter):
+    """F12 on the factory startup scene: its grey world lights the cube too;
+    each of Cycles' pixel filters, read from the same settings."""
     harness.ensure_addon()
     bpy.ops.wm.read_factory_settings(use_empty=False)
     scene = bpy.context.scene
+    scene.cycles.pixel_filter_type, scene.cycles.filter_width = pixel_filter
     scene.render.resolution_x, scene.render.resolution_y = 64, 36
     harness.diffuse_materials()
     err, floor, ratio = compare(scene, mdlc_spp=1024, cycles_spp=1024, world_samples=256)
-    assert abs(ratio - 1) < 0.01
-    assert err < max(0.02, 1.5 * floor)
+    assert abs(ratio - 1) < 0.005
+    # The uniform background dominates the mean: keep the bound tight enough
+    # that a wrongly shaped filter (silhouettes) would break it (measured
+    # 0.07%, 0.15%, 0.03%).
+    assert err < 0.005
