@@ -131,3 +131,22 @@ def test_default_scene_with_its_world(pixel_filter):
     # that a wrongly shaped filter (silhouettes) would break it (measured
     # 0.07%, 0.15%, 0.03%).
     assert err < 0.005
+
+
+def test_environment_map_world(scene):
+    """An HDR environment map shipped with Blender lights the cube and is
+    the background."""
+    world_dir = bpy.utils.system_resource("DATAFILES", path="studiolights/world")
+    world = scene.world
+    tree = world.node_tree
+    env = tree.nodes.new("ShaderNodeTexEnvironment")
+    env.image = bpy.data.images.load(os.path.join(world_dir, "forest.exr"))
+    background = next(n for n in tree.nodes if n.type == "BACKGROUND")
+    background.inputs["Strength"].default_value = 1.5
+    tree.links.new(env.outputs["Color"], background.inputs["Color"])
+    bpy.data.objects["Light"].data.energy = 0.0
+    scene.render.resolution_x, scene.render.resolution_y = 64, 36
+    harness.diffuse_materials()
+    err, floor, ratio = compare(scene, mdlc_spp=256, cycles_spp=1024, world_samples=1024)
+    assert abs(ratio - 1) < 0.01
+    assert err < max(0.02, 1.5 * floor)

@@ -119,38 +119,39 @@ class MaterialExporter:
         key = image.as_pointer() if image is not None else None
         if key in self._images:
             return self._images[key]
-        pixels = self._pixels(mat, image)
+        pixels = image_pixels(image, self.report, f"Material '{mat.name}'")
         interpolation = "Closest" if node.interpolation == "Closest" else "Linear"
         name = image.name if image is not None else "(none)"
         self._images[key] = len(self.scene.textures)
         self.scene.textures.append(Texture(name, pixels, interpolation))
         return self._images[key]
 
-    def _pixels(self, mat, image) -> np.ndarray:
-        """(H, W, 3) scene-linear pixels, or a 1x1 magenta for a missing image."""
-        missing = MISSING_TEXTURE.reshape(1, 1, 3).copy()
-        if image is None:
-            self.report.warn(f"Material '{mat.name}': an Image Texture node has no image "
-                             "(rendered magenta)")
-            return missing
-        w, h = image.size[0], image.size[1]
-        if w == 0 or h == 0 or not image.has_data and not _load(image):
-            self.report.warn(f"Material '{mat.name}': image '{image.name}' could not be "
-                             f"loaded from '{image.filepath}' (rendered magenta)")
-            return missing
-        w, h = image.size[0], image.size[1]
-        ch = image.channels
-        buf = np.empty(w * h * ch, np.float32)
-        image.pixels.foreach_get(buf)
-        rgb = buf.reshape(h, w, ch)[..., :3]
-        if ch == 1:
-            rgb = np.repeat(buf.reshape(h, w, 1), 3, axis=2)
-        space = image.colorspace_settings.name
-        if not image.is_float and space == "sRGB":
-            rgb = srgb_to_linear(rgb)
-        elif space not in _LINEAR_SPACES and space != "sRGB":
-            self.report.warn(f"Image '{image.name}': colour space '{space}' is read as linear")
-        return np.ascontiguousarray(rgb, np.float32)
+
+def image_pixels(image, report, owner: str) -> np.ndarray:
+    """(H, W, 3) scene-linear pixels of an image (rows bottom-up), or a 1x1
+    magenta with a warning naming `owner` when it is missing."""
+    missing = MISSING_TEXTURE.reshape(1, 1, 3).copy()
+    if image is None:
+        report.warn(f"{owner}: an image texture node has no image (rendered magenta)")
+        return missing
+    w, h = image.size[0], image.size[1]
+    if w == 0 or h == 0 or not image.has_data and not _load(image):
+        report.warn(f"{owner}: image '{image.name}' could not be loaded from "
+                    f"'{image.filepath}' (rendered magenta)")
+        return missing
+    w, h = image.size[0], image.size[1]
+    ch = image.channels
+    buf = np.empty(w * h * ch, np.float32)
+    image.pixels.foreach_get(buf)
+    rgb = buf.reshape(h, w, ch)[..., :3]
+    if ch == 1:
+        rgb = np.repeat(buf.reshape(h, w, 1), 3, axis=2)
+    space = image.colorspace_settings.name
+    if not image.is_float and space == "sRGB":
+        rgb = srgb_to_linear(rgb)
+    elif space not in _LINEAR_SPACES and space != "sRGB":
+        report.warn(f"Image '{image.name}': colour space '{space}' is read as linear")
+    return np.ascontiguousarray(rgb, np.float32)
 
 
 def _load(image) -> bool:

@@ -9,11 +9,11 @@ instance.
 import time
 
 import numpy as np
-from mdlc_core.scene import Instance, Scene
+from mdlc_core.scene import Instance, Scene, Texture
 
 from .camera import border_region, export_camera, render_size
 from .light import export_light
-from .material import MaterialExporter
+from .material import MaterialExporter, image_pixels
 from .mesh import export_mesh
 from .report import ExportError, Report
 
@@ -120,7 +120,7 @@ def export_scene(depsgraph, timings: dict | None = None):
     if not scene.instances:
         raise ExportError("Nothing to render: the scene has no visible geometry "
                           "(check the objects' render visibility)")
-    scene.world_color = world_radiance(bscene, report)
+    scene.world_color, scene.world_texture = export_world(bscene, report)
     emissive = any(np.any(m.emission > 0) for m in scene.materials)
     if not scene.lights and not emissive and not np.any(scene.world_color > 0):
         report.warn("The scene has no lights that emit: the image is black apart "
@@ -141,25 +141,38 @@ def _check_unsupported(bscene, report):
         report.warn("Motion blur is not rendered by MDLC yet: objects are frozen at the frame")
 
 
-def world_radiance(bscene, report) -> np.ndarray:
-    """The world as a uniform background radiance (Background colour x
-    strength, or the world colour without nodes). Textured or node-driven
-    worlds are not supported yet: warned, and black."""
+def export_world(bscene, report):
+    """The world as (radiance colour, equirectangular Texture or None):
+    Background colour x strength, with an Environment Texture (equirectangular,
+    default mapping) feeding its colour, or the world colour without nodes.
+    Other node networks are warned about and rendered black."""
     world = bscene.world
     if world is None:
-        return np.zeros(3)
+        return np.zeros(3), None
     tree = world.node_tree if world.use_nodes else None
     if tree is None:
-        return np.array(world.color[:3], np.float64)
+        return np.array(world.color[:3], np.float64), None
     output = next((n for n in tree.nodes if n.type == "OUTPUT_WORLD" and n.is_active_output),
                   None)
     surface = output.inputs["Surface"] if output is not None else None
     node = surface.links[0].from_node if surface is not None and surface.is_linked else None
     if node is None:
-        return np.zeros(3)
-    if node.type != "BACKGROUND" or any(i.is_linked for i in node.inputs):
-        report.warn("Only a uniform world colour is rendered by MDLC yet (no textures or "
-                    "node networks): the world is treated as black")
-        return np.zeros(3)
-    color = np.array(node.inputs["Color"].default_value[:3], np.float64)
-    return np.maximum(color * float(node.inputs["Strength"].default_value), 0.0)
+        return np.zeros(3), None
+    unsupported = ("Only a uniform world colour or an equirectangular Environment Texture "
+                   "is rendered by MDLC yet: the world is treated as black")
+    if node.type != "BACKGROUND" or node.inputs["Strength"].is_linked:
+        report.warn(unsupported)
+        return np.zeros(3), None
+    strength = max(float(node.inputs["Strength"].default_value), 0.0)
+    color_in = node.inputs["Color"]
+    if not color_in.is_linked:
+        return np.maximum(np.array(color_in.default_value[:3], np.float64), 0.0) * strength, None
+    env = color_in.links[0].from_node
+    if (env.type != "TEX_ENVIRONMENT" or env.projection != "EQUIRECTANGULAR"
+            or env.inputs["Vector"].is_linked):
+        report.warn(unsupported)
+        return np.zeros(3), None
+    pixels = image_pixels(env.image, report, f"World '{world.name}'")
+    interpolation = "Closest" if env.interpolation == "Closest" else "Linear"
+    name = env.image.name if env.image is not None else "(none)"
+    return np.full(3, strength), Texture(name, pixels, interpolation)

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .sampling import (concentric_disk, fibonacci_sphere, projected_disk_ball, stable_seed,
-                       stratified_square, uniform_cone)
+from .sampling import (concentric_disk, projected_disk_ball, stable_seed, stratified_square,
+                       uniform_cone)
 from .scene import Light
 
 OMNI, ORIENTED, DIRECTIONAL = 0, 1, 2
@@ -33,7 +33,7 @@ class LightSampling:
     sphere: int = 16
     sun: int = 16
     emission: int = 256  # for all emissive surfaces of the scene together
-    world: int = 64  # directions a uniform world background becomes
+    world: int = 64  # directions the world background becomes
     seed: int = 0
 
 
@@ -196,21 +196,6 @@ def discretise_light(light: Light, index: int, sampling: LightSampling) -> Light
         weight = 2.0 / (k * (1.0 + np.cos(half)))
         return make_points(DIRECTIONAL, dirs, np.zeros(3), rgb * weight, index)
     raise ValueError(f"unknown light kind {light.kind!r}")
-
-
-WORLD_SOURCE = -2  # LightPoints.source of the world's directional points
-
-
-def world_light_points(radiance: np.ndarray, sampling: LightSampling) -> LightPoints:
-    """A uniform background of `radiance` as `sampling.world` DIRECTIONAL
-    points spread evenly over the sphere; each carries the irradiance of its
-    share of solid angle, L * 4 pi / k."""
-    radiance = np.asarray(radiance, np.float64)
-    k = max(1, sampling.world)
-    if not np.any(radiance > 0):
-        return LightPoints.concatenate([])
-    dirs = fibonacci_sphere(k, stable_seed(sampling.seed, "world"))
-    return make_points(DIRECTIONAL, dirs, np.zeros(3), radiance * (4.0 * np.pi / k), WORLD_SOURCE)
 
 
 def discretise_lights(lights: list[Light], sampling: LightSampling) -> LightPoints:

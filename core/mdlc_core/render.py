@@ -22,7 +22,8 @@ from .exact import shade_exact
 from .gather import pixel_sample_positions, trace_eye_samples
 from .geometry import build_geometry
 from .emissive import emissive_light_points
-from .lights import LightPoints, LightSampling, discretise_lights, world_light_points
+from .lights import LightPoints, LightSampling, discretise_lights
+from .world import background, world_light_points
 from .materials import MaterialTable
 from .pixel_filter import PixelFilter
 from .scene import Scene
@@ -103,7 +104,7 @@ class Renderer:
             discretise_lights(scene.lights, sampling),
             emissive_light_points(self.geometry, self.materials, sampling.emission,
                                   sampling.seed),
-            world_light_points(scene.world_color, sampling)])
+            world_light_points(scene, sampling)])
         self.stats.light_points = len(self.lights)
         self.filter = PixelFilter(settings.filter_type, settings.filter_width)
         t3 = time.perf_counter()
@@ -129,7 +130,7 @@ class Renderer:
                                     coefficient, self.lights, self.tracer)
         direct = emitted_radiance(self.scene.lights, s.origin, s.direction, s.t) + s.emission
         if not self.scene.film_transparent:  # the background seen directly
-            direct[~s.hit] += np.asarray(self.scene.world_color, np.float64)
+            direct[~s.hit] += background(self.scene, s.direction[~s.hit])
         radiance += direct * s.weight[:, None] * ~s.holdout[:, None]
         n = len(px)
 

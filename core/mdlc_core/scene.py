@@ -156,9 +156,11 @@ class Scene:
     lights: list[Light] = field(default_factory=list)
     film_transparent: bool = False
     world_color: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    """Radiance of a uniform world background, W/(m^2 sr) per RGB channel:
-    it lights the scene from every direction and is what eye rays that miss
-    see (unless the film is transparent)."""
+    """Radiance of the world background, W/(m^2 sr) per RGB channel, times
+    `world_texture` (an equirectangular environment map) when set: it lights
+    the scene from every direction and is what eye rays that miss see (unless
+    the film is transparent)."""
+    world_texture: Texture | None = None
 
     @property
     def triangle_count(self) -> int:

@@ -150,3 +150,18 @@ def test_uniform_world():
     sky.meshes.clear()
     sky.world_color = np.array([0.5, 1.0, 2.0])
     assert centre(render(sky)) == pytest.approx(sky.world_color, rel=1e-9)
+
+
+def test_environment_map_importance_sampling():
+    """A constant map lights like a uniform world; a map bright only in a
+    band of the sky gives the band's irradiance, E = L * integral of cos."""
+    sc = floor_scene(A)
+    sc.world_color = np.array([1.0, 1.0, 1.0])
+    sc.world_texture = m.Texture("flat", np.full((32, 64, 3), 0.7, np.float32))
+    assert centre(render(sc, world=4096)) == pytest.approx(np.full(3, A * 0.7), rel=5e-3)
+    band = np.zeros((32, 64, 3), np.float32)
+    band[24:28] = 2.0  # rows 24-27 of 32 (bottom-up): zenith angles 22.5 to 45 degrees
+    sc.world_texture = m.Texture("band", band, "Closest")
+    t0, t1 = np.pi * (1 - 28 / 32), np.pi * (1 - 24 / 32)
+    e = 2.0 * np.pi * (np.sin(t1) ** 2 - np.sin(t0) ** 2) / 2 * 2.0  # 2 pi int cos sin
+    assert centre(render(sc, world=4096)) == pytest.approx(np.full(3, A / np.pi * e), rel=1e-2)
