@@ -185,3 +185,31 @@ def diffuse_material(name, rgb):
     bsdf.inputs["Base Color"].default_value = (*rgb, 1.0)
     bsdf.inputs["Specular IOR Level"].default_value = 0.0
     return mat
+
+
+def add_emissive_lamp(scene):
+    """Replace the factory light by an emissive plane (Principled emission,
+    strength 8) above the cube, over a grey floor."""
+    bpy.data.objects.remove(bpy.data.objects["Light"])
+    bpy.ops.mesh.primitive_plane_add(size=20, location=(0, 0, -1))
+    bpy.context.object.data.materials.append(diffuse_material("Floor", (0.6, 0.6, 0.6)))
+    bpy.ops.mesh.primitive_plane_add(size=1.5, location=(1.5, -1.0, 2.5))
+    lamp = diffuse_material("Lamp", (0.0, 0.0, 0.0))
+    bsdf = lamp.node_tree.nodes["Principled BSDF"]
+    bsdf.inputs["Emission Color"].default_value = (1.0, 0.8, 0.6, 1)
+    bsdf.inputs["Emission Strength"].default_value = 8.0
+    bpy.context.object.data.materials.append(lamp)
+
+
+def use_environment_map(scene, name="forest.exr", strength=1.0):
+    """Light the scene with one of the HDR maps in the bpy wheel only (the
+    factory light switched off)."""
+    folder = bpy.utils.system_resource("DATAFILES", path="studiolights/world")
+    tree = scene.world.node_tree
+    env = tree.nodes.new("ShaderNodeTexEnvironment")
+    env.image = bpy.data.images.load(os.path.join(folder, name), check_existing=True)
+    background = next(n for n in tree.nodes if n.type == "BACKGROUND")
+    background.inputs["Strength"].default_value = strength
+    tree.links.new(env.outputs["Color"], background.inputs["Color"])
+    if "Light" in bpy.data.objects:
+        bpy.data.objects["Light"].data.energy = 0.0

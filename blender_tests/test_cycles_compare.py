@@ -99,15 +99,7 @@ def test_spot_edge_of_a_sphere_light(scene, soft_falloff):
 def test_emissive_mesh_lights_the_scene(scene):
     """An emissive plane (Principled emission) over the cube, no lamps."""
     scene.render.resolution_x, scene.render.resolution_y = 64, 36
-    bpy.data.objects.remove(bpy.data.objects["Light"])
-    bpy.ops.mesh.primitive_plane_add(size=20, location=(0, 0, -1))
-    bpy.context.object.data.materials.append(harness.diffuse_material("Floor", (0.6, 0.6, 0.6)))
-    bpy.ops.mesh.primitive_plane_add(size=1.5, location=(1.5, -1.0, 2.5))
-    lamp = harness.diffuse_material("Lamp", (0.0, 0.0, 0.0))
-    bsdf = lamp.node_tree.nodes["Principled BSDF"]
-    bsdf.inputs["Emission Color"].default_value = (1.0, 0.8, 0.6, 1)
-    bsdf.inputs["Emission Strength"].default_value = 8.0
-    bpy.context.object.data.materials.append(lamp)
+    harness.add_emissive_lamp(scene)
     harness.diffuse_materials()
     err, floor, ratio = compare(scene, mdlc_spp=256, cycles_spp=1024, emission_samples=256)
     assert abs(ratio - 1) < 0.01
@@ -136,15 +128,7 @@ def test_default_scene_with_its_world(pixel_filter):
 def test_environment_map_world(scene):
     """An HDR environment map shipped with Blender lights the cube and is
     the background."""
-    world_dir = bpy.utils.system_resource("DATAFILES", path="studiolights/world")
-    world = scene.world
-    tree = world.node_tree
-    env = tree.nodes.new("ShaderNodeTexEnvironment")
-    env.image = bpy.data.images.load(os.path.join(world_dir, "forest.exr"))
-    background = next(n for n in tree.nodes if n.type == "BACKGROUND")
-    background.inputs["Strength"].default_value = 1.5
-    tree.links.new(env.outputs["Color"], background.inputs["Color"])
-    bpy.data.objects["Light"].data.energy = 0.0
+    harness.use_environment_map(scene, "forest.exr", strength=1.5)
     scene.render.resolution_x, scene.render.resolution_y = 64, 36
     harness.diffuse_materials()
     err, floor, ratio = compare(scene, mdlc_spp=256, cycles_spp=1024, world_samples=1024)

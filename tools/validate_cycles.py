@@ -41,6 +41,20 @@ def picture(path, ours, ref):
 def scenes(res):
     yield "default cube", lambda: (harness.factory_scene(res), harness.diffuse_materials())[0]
     yield "showcase (each light type)", lambda: (harness.ensure_addon(), showcase.build(res))[1]
+
+    def emissive():
+        scene = harness.factory_scene(res)
+        harness.add_emissive_lamp(scene)
+        harness.diffuse_materials()
+        return scene
+    yield "emissive plane", emissive
+
+    def environment():
+        scene = harness.factory_scene(res)
+        harness.use_environment_map(scene, "forest.exr", strength=1.5)
+        harness.diffuse_materials()
+        return scene
+    yield "environment map (forest.exr)", environment
     for name in ("gltfio_04_lights", "appleseed_duplis_06_dupli_lights",
                  "appleseed_duplis_07_dupli_area_lights"):
         def load(name=name):
@@ -66,7 +80,8 @@ def main():
         t0 = time.perf_counter()
         ours = harness.render_mdlc(scene, pixel_samples=args.mdlc_spp,
                                    area_light_samples=args.area_points,
-                                   sphere_light_samples=64, sun_samples=64)["Combined"]
+                                   sphere_light_samples=64, sun_samples=64,
+                                   emission_samples=256, world_samples=1024)["Combined"]
         t1 = time.perf_counter()
         ref = harness.render_cycles(scene, args.cycles_spp, seed=0)["Combined"]
         t2 = time.perf_counter()
