@@ -64,7 +64,6 @@ class RenderStats:
     shadow_rays: int = 0
     seconds: dict = field(default_factory=dict)
     camera_inside: bool = False
-    warnings: list = field(default_factory=list)
 
     def summary(self) -> str:
         total = sum(self.seconds.values())
