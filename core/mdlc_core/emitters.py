@@ -11,7 +11,7 @@ import numpy as np
 
 from .lights import emitter_area, spot_parameters, spread_parameters
 from .scene import Light
-from .shading import spot_attenuation
+from .shading import spot_attenuation, spread_attenuation
 
 
 def _spot(light: Light, to_point: np.ndarray) -> np.ndarray:
@@ -56,9 +56,7 @@ def emitted_radiance(lights: list[Light], origin: np.ndarray, direction: np.ndar
                 value = np.broadcast_to(_radiance(light), (int(ok.sum()), 3)).copy()
                 spread = spread_parameters(light.spread)
                 if spread is not None:
-                    cos_e = -denom[ok]
-                    tan_t = np.sqrt(np.maximum(0, 1 - cos_e ** 2)) / np.maximum(cos_e, 1e-12)
-                    value *= np.maximum((spread[0] - tan_t) * spread[1], 0.0)[:, None]
+                    value *= spread_attenuation(-denom[ok], *spread)[:, None]
                 out[ok] = value
                 nearest[ok] = t[ok]
         elif light.radius > 0:

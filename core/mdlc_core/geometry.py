@@ -36,12 +36,6 @@ class Geometry:
     def triangle_count(self) -> int:
         return len(self.triangles)
 
-    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        if len(self.vertices) == 0:
-            return np.zeros(3), np.zeros(3)
-        used = self.vertices[self.triangles.ravel()] if len(self.triangles) else self.vertices
-        return used.min(axis=0).astype(np.float64), used.max(axis=0).astype(np.float64)
-
 
 CHUNK = 1 << 15  # triangles per batch; float64 temporaries of ~1 MB each
 

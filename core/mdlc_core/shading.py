@@ -35,7 +35,7 @@ def spot_attenuation(local: np.ndarray, cos_half, smooth) -> np.ndarray:
                     _smoothstep((z - cos_half) * np.where(hard, 0.0, smooth)))
 
 
-def _spread(cos_emit: np.ndarray, tan_half, norm) -> np.ndarray:
+def spread_attenuation(cos_emit: np.ndarray, tan_half, norm) -> np.ndarray:
     """Area-light spread attenuation, max((tan h - tan theta) * norm, 0)."""
     c = np.maximum(cos_emit, 1e-12)
     tan_t = np.sqrt(np.maximum(0.0, 1.0 - c * c)) / c
@@ -70,7 +70,7 @@ def pair_terms(position: np.ndarray, normal: np.ndarray, lights: LightPoints, li
         factor = np.maximum(-_dot(lights.normal[li], w), 0.0)
         tan_half = lights.spread_tan[li]
         if np.isfinite(tan_half).any():
-            factor = factor * _spread(factor, tan_half, lights.spread_norm[li])
+            factor = factor * spread_attenuation(factor, tan_half, lights.spread_norm[li])
         g *= np.where(oriented, factor, 1.0)
     cos_half = lights.spot_cos_half[li]
     spot = cos_half > NO_SPOT
