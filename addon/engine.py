@@ -4,6 +4,7 @@ import traceback
 
 import bpy
 import mdlc_core
+from mdlc_core.lightcuts import CutSettings
 from mdlc_core.lights import LightSampling
 
 from . import passes
@@ -27,6 +28,8 @@ def render_settings(scene, region) -> mdlc_core.RenderSettings:
     s = scene.mdlc
     kind, width = pixel_filter(scene)
     return mdlc_core.RenderSettings(
+        method=s.method,
+        cut=CutSettings(error_ratio=s.error_ratio, floor=s.error_floor, max_cut=s.max_cut),
         pixel_samples=s.pixel_samples, filter_type=kind,
         filter_width=width, region=region, seed=s.seed,
         lights=LightSampling(area=s.area_light_samples, sphere=s.sphere_light_samples,

@@ -8,12 +8,22 @@ PASSES = (
     ("Depth", 1, "Z", "VALUE", "use_pass_z", "depth"),
     ("Normal", 3, "XYZ", "VECTOR", "use_pass_normal", "normal"),
     ("DiffCol", 3, "RGB", "COLOR", "use_pass_diffuse_color", "diffuse_color"),
+    ("Cut Size", 1, "X", "VALUE", "mdlc.use_pass_cut_size", "cut_size"),
+    ("Error Bound", 1, "X", "VALUE", "mdlc.use_pass_error_bound", "error_bound"),
 )
+
+
+def _enabled(view_layer, flag) -> bool:
+    """Blender's own flags live on the view layer, MDLC's on view_layer.mdlc."""
+    if flag is None:
+        return True
+    owner, _, name = flag.rpartition(".")
+    return bool(getattr(getattr(view_layer, owner) if owner else view_layer, name))
 
 
 def register_passes(engine, scene, view_layer):
     for name, channels, ids, kind, flag, _ in PASSES:
-        if flag is None or getattr(view_layer, flag):
+        if _enabled(view_layer, flag):
             engine.register_pass(scene, view_layer, name, channels, ids, kind)
 
 

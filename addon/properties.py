@@ -1,14 +1,27 @@
 """Render settings stored on the scene as `scene.mdlc`."""
 import bpy
-from bpy.props import EnumProperty, IntProperty, PointerProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty
 
 
 class MDLCSceneSettings(bpy.types.PropertyGroup):
     method: EnumProperty(
         name="Method",
-        items=[("EXACT", "Exact", "Sum every light point for every gather point "
+        items=[("LIGHTCUTS", "Lightcuts", "Sum a cut through the light tree, refined until "
+                "each cluster's error bound is under the error ratio"),
+               ("EXACT", "Exact", "Sum every light point for every gather point "
                 "(reference; cost grows with lights x samples)")],
-        default="EXACT")
+        default="LIGHTCUTS")
+    error_ratio: FloatProperty(
+        name="Error Ratio", default=0.02, min=1e-4, max=1.0, soft_max=0.2, precision=3,
+        description="Largest error bound a light cluster may have, relative to the "
+                    "gather point's total (2% is below what the eye sees)")
+    error_floor: FloatProperty(
+        name="Black Level", default=1e-3, min=0.0, soft_max=0.1, precision=4,
+        description="Radiance under which errors are judged against this level instead "
+                    "of the point's own brightness, so dark areas stay fast (1 = white)")
+    max_cut: IntProperty(
+        name="Max Cut", default=1000, min=1, soft_max=10000,
+        description="Most light clusters summed per gather point")
     pixel_samples: IntProperty(
         name="Pixel Samples", default=16, min=1, soft_max=256,
         description="Eye rays per pixel, spread over the pixel filter")
@@ -31,11 +44,24 @@ class MDLCSceneSettings(bpy.types.PropertyGroup):
                       description="Seed of the sample patterns")
 
 
+class MDLCViewLayerSettings(bpy.types.PropertyGroup):
+    use_pass_cut_size: BoolProperty(
+        name="Cut Size", default=False,
+        description="Mean number of light clusters summed per gather point of each pixel")
+    use_pass_error_bound: BoolProperty(
+        name="Error Bound", default=False,
+        description="Bound of the pixel's lightcut error relative to its brightness")
+
+
 def register():
     bpy.utils.register_class(MDLCSceneSettings)
+    bpy.utils.register_class(MDLCViewLayerSettings)
     bpy.types.Scene.mdlc = PointerProperty(type=MDLCSceneSettings)
+    bpy.types.ViewLayer.mdlc = PointerProperty(type=MDLCViewLayerSettings)
 
 
 def unregister():
+    del bpy.types.ViewLayer.mdlc
     del bpy.types.Scene.mdlc
+    bpy.utils.unregister_class(MDLCViewLayerSettings)
     bpy.utils.unregister_class(MDLCSceneSettings)

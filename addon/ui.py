@@ -24,6 +24,11 @@ class MDLC_PT_sampling(bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         layout.prop(s, "method")
+        col = layout.column()
+        col.active = s.method == "LIGHTCUTS"
+        col.prop(s, "error_ratio")
+        col.prop(s, "error_floor")
+        col.prop(s, "max_cut")
         layout.prop(s, "pixel_samples")
         col = layout.column(heading="Light Points")
         col.prop(s, "area_light_samples", text="Area")
@@ -60,6 +65,9 @@ class MDLC_PT_passes(bpy.types.Panel):
         col.prop(vl, "use_pass_normal")
         col = layout.column(heading="Light")
         col.prop(vl, "use_pass_diffuse_color", text="Diffuse Color")
+        col = layout.column(heading="Lightcuts")
+        col.prop(vl.mdlc, "use_pass_cut_size")
+        col.prop(vl.mdlc, "use_pass_error_bound")
 
 
 _classes = (MDLC_PT_sampling, MDLC_PT_passes)

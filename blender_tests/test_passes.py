@@ -92,3 +92,29 @@ def test_animation_renders_every_frame(scene, tmp_path):
     assert [os.path.basename(f) for f in files] == ["frame_0001.exr", "frame_0002.exr"]
     a, b = (harness.read_exr(f)["Combined"] for f in files)
     assert np.abs(a - b).max() > 0.05  # the cube moved
+
+
+def test_lightcut_passes_bound_the_error(scene):
+    """Cut Size and Error Bound passes: the cut stays within [1, max_cut] on
+    the plane, and the lightcut image differs from the exact sum by no more
+    than the Error Bound pass says, in every pixel."""
+    top_down_plane(scene)
+    bpy.ops.object.light_add(type="AREA", location=(1, 1, 2))
+    bpy.context.object.data.energy = 300
+    bpy.context.object.data.size = 3
+    vl = scene.view_layers[0]
+    vl.mdlc.use_pass_cut_size = vl.mdlc.use_pass_error_bound = True
+    cuts = harness.render_mdlc(scene, pixel_samples=4, method="LIGHTCUTS", max_cut=40)
+    exact = harness.render_mdlc(scene, pixel_samples=4, method="EXACT")
+    h, w = 54, 96
+    mid = (slice(h // 2 - 5, h // 2 + 5), slice(w // 2 - 5, w // 2 + 5))
+    cut = cuts["Cut Size"][..., 0]
+    assert (cut[mid] >= 1).all() and cut.max() <= 40 and cut[0, 0] == 0
+    assert np.allclose(exact["Cut Size"][mid], 16 + 64)  # every light point: sphere + area
+    lum = np.array([0.2126, 0.7152, 0.0722])
+    a = cuts["Combined"][..., :3] @ lum
+    b = exact["Combined"][..., :3] @ lum
+    bound = cuts["Error Bound"][..., 0]
+    assert np.isfinite(bound).all() and (bound >= 0).all()
+    assert (np.abs(a - b) <= bound * a * 1.001 + 1e-6).all()
+    assert 0 < np.abs(a - b)[mid].mean()  # the cut did approximate something

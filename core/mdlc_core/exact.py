@@ -7,26 +7,9 @@ import numpy as np
 
 from .lights import LightPoints
 from .shading import pair_terms
-from .tracer import Tracer, offset_origins, surface_steps
+from .tracer import Tracer, shadow_rays, surface_steps
 
 PAIRS_PER_BLOCK = 1 << 18
-
-
-def shadow_rays(position, geometric_normal, steps, w, dist, target):
-    """Shadow rays (origins, unit directions, tmax) for pairs: off the gather
-    point's surface, aimed from there at the light point (a parallel shift
-    could graze past a light point that sits just off an emitting surface),
-    stopping just short of it. Directional lights (dist = inf) keep w."""
-    origins = offset_origins(position, geometric_normal, w, steps)
-    positional = np.isfinite(dist)
-    if positional.any():
-        v = target[positional] - origins[positional]
-        d = np.linalg.norm(v, axis=1)
-        w = w.copy()
-        dist = dist.copy()
-        w[positional] = v / np.maximum(d, 1e-30)[:, None]
-        dist[positional] = d
-    return origins, w, dist * (1.0 - 1e-6) - 1e-6
 
 
 def shade_exact(position: np.ndarray, normal: np.ndarray, geometric_normal: np.ndarray,

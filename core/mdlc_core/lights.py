@@ -23,6 +23,7 @@ from .sampling import (concentric_disk, projected_disk_ball, stable_seed, strati
 from .scene import Light
 
 OMNI, ORIENTED, DIRECTIONAL = 0, 1, 2
+KINDS = (OMNI, ORIENTED, DIRECTIONAL)
 NO_SPOT = -2.0  # spot_cos_half for points without a cone
 
 

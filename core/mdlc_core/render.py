@@ -18,7 +18,10 @@ import numpy as np
 from . import parallel
 from .camera import CameraModel
 from .emitters import emitted_radiance
+from .bounds import NodeBounds
 from .exact import shade_exact
+from .light_tree import LUMINANCE, build_light_tree
+from .lightcuts import CutSettings, shade_lightcuts
 from .gather import pixel_sample_positions, trace_eye_samples
 from .geometry import build_geometry
 from .emissive import emissive_light_points
@@ -38,10 +41,17 @@ class Cancelled(Exception):
 
 @dataclass
 class RenderSettings:
-    """pixel_samples: eye rays per pixel; filter_type/filter_width: Blender's
-    pixel filter (width in pixels); region: (x0, y0, x1, y1) raster pixels to
-    render (border), None for the full frame; pairs_per_band, max_band_pixels:
-    the unit of work between progress updates and cancel checks."""
+    """method: "LIGHTCUTS" (a cut through the light tree per gather point)
+    or "EXACT" (every light point, the reference); cut: the lightcut's
+    error ratio, floor and size limit; tree_builder: "agglomerative" or
+    "morton"; pixel_samples: eye rays per pixel; filter_type/filter_width:
+    Blender's pixel filter (width in pixels); region: (x0, y0, x1, y1) raster
+    pixels to render (border), None for the full frame; pairs_per_band,
+    max_band_pixels: the unit of work between progress updates and cancel
+    checks."""
+    method: str = "LIGHTCUTS"
+    cut: CutSettings = field(default_factory=CutSettings)
+    tree_builder: str = "agglomerative"
     pixel_samples: int = 16
     filter_type: str = "BLACKMAN_HARRIS"
     filter_width: float = 1.5
@@ -62,14 +72,25 @@ class RenderStats:
     gather_points: int = 0
     eye_rays: int = 0
     shadow_rays: int = 0
+    cut_nodes: int = 0  # summed over gather points
+    max_cut: int = 0
     seconds: dict = field(default_factory=dict)
+    """Wall time per stage of preparation and the whole render ("shade")."""
+    core_seconds: dict = field(default_factory=dict)
+    """Thread time summed over bands: eye rays and shading ("eye"), the
+    sum over lights, exact or by lightcuts ("lights_sum")."""
     camera_inside: bool = False
+
+    @property
+    def average_cut(self) -> float:
+        return self.cut_nodes / max(1, self.gather_points)
 
     def summary(self) -> str:
         total = sum(self.seconds.values())
+        cut = (f"cut {self.average_cut:.1f} avg / {self.max_cut} max, " if self.cut_nodes else "")
         return (f"{self.width}x{self.height} px, {self.triangles:,} triangles, "
                 f"{self.light_points:,} light points, {self.gather_points:,} gather points, "
-                f"{self.shadow_rays / 1e6:.2f} M shadow rays, {total:.2f} s")
+                f"{cut}{self.shadow_rays / 1e6:.2f} M shadow rays, {total:.2f} s")
 
 
 @dataclass
@@ -78,6 +99,8 @@ class RenderOutput:
     depth: np.ndarray          # (H, W, 1) view-axis distance, metres
     normal: np.ndarray         # (H, W, 3) world-space shading normal
     diffuse_color: np.ndarray  # (H, W, 3) albedo
+    cut_size: np.ndarray       # (H, W, 1) mean lightcut size of the pixel's gather points
+    error_bound: np.ndarray    # (H, W, 1) bound of |error| / pixel luminance (lightcuts)
     stats: RenderStats
 
 
@@ -107,7 +130,15 @@ class Renderer:
         self.stats.light_points = len(self.lights)
         self.filter = PixelFilter(settings.filter_type, settings.filter_width)
         t3 = time.perf_counter()
-        self.stats.seconds.update(geometry=t1 - t0, bvh=t2 - t1, lights=t3 - t2)
+        self.tree = self.node_bounds = None
+        if settings.method == "LIGHTCUTS":
+            self.tree = build_light_tree(self.lights, settings.tree_builder, sampling.seed)
+            self.node_bounds = NodeBounds(self.tree)
+        elif settings.method != "EXACT":
+            raise ValueError(f"unknown method {settings.method!r}")
+        t4 = time.perf_counter()
+        self.stats.seconds.update(geometry=t1 - t0, bvh=t2 - t1, lights=t3 - t2,
+                                  light_tree=t4 - t3)
 
     def region(self) -> tuple[int, int, int, int]:
         cam = self.scene.camera
@@ -118,15 +149,28 @@ class Renderer:
 
     def _band(self, px: np.ndarray, py: np.ndarray) -> dict:
         """Render the pixels (px, py); returns per-pixel sums for the passes."""
+        t0 = time.perf_counter()
         spp = max(1, self.settings.pixel_samples)
         x, y, slot, weight = pixel_sample_positions(px, py, spp, self.filter, self.settings.seed)
         s = trace_eye_samples(self.camera, self.geometry, self.materials, self.tracer,
                               x, y, slot, weight)
+        t1 = time.perf_counter()
         lit = s.hit & ~s.holdout & (s.weight > 0)
         coefficient = (s.weight / np.pi)[lit, None] * s.albedo[lit]
         radiance = np.zeros((len(x), 3))
-        radiance[lit] = shade_exact(s.position[lit], s.normal[lit], s.geometric_normal[lit],
-                                    coefficient, self.lights, self.tracer)
+        cut = np.zeros(len(x))
+        bound = np.zeros(len(x))
+        if self.tree is None:
+            radiance[lit] = shade_exact(s.position[lit], s.normal[lit], s.geometric_normal[lit],
+                                        coefficient, self.lights, self.tracer)
+            cut[lit] = len(self.lights)  # the exact sum's "cut" is every light point
+        else:
+            res = shade_lightcuts(s.position[lit], s.normal[lit], s.geometric_normal[lit],
+                                  coefficient, s.weight[lit] * self.settings.cut.floor,
+                                  self.lights, self.tree, self.node_bounds, self.tracer,
+                                  self.settings.cut)
+            radiance[lit], cut[lit], bound[lit] = res.radiance, res.cut_size, res.error_bound
+        t2 = time.perf_counter()
         direct = emitted_radiance(self.scene.lights, s.origin, s.direction, s.t) + s.emission
         if not self.scene.film_transparent:  # the background seen directly
             direct[~s.hit] += background(self.scene, s.direction[~s.hit])
@@ -143,8 +187,17 @@ class Renderer:
         # nearest the pixel centre.
         off2 = (x - np.repeat(px + 0.5, spp)) ** 2 + (y - np.repeat(py + 0.5, spp)) ** 2
         first = np.argmin(off2.reshape(n, spp), axis=1) + np.arange(n) * spp
+        rgb = per_pixel(radiance)
+        gathers = np.bincount(slot, weights=lit, minlength=n)
+        cut_sum = np.bincount(slot, weights=cut, minlength=n)
+        bound_sum = np.bincount(slot, weights=bound, minlength=n)
+        floor = self.settings.cut.floor
         return dict(
-            rgb=per_pixel(radiance),
+            rgb=rgb,
+            cut=(cut_sum / np.maximum(gathers, 1))[:, None],
+            bound=(bound_sum / np.maximum(rgb @ LUMINANCE, floor))[:, None],
+            cut_nodes=int(cut.sum()), max_cut=int(cut.max(initial=0)),
+            core_seconds=dict(eye=t1 - t0, lights_sum=t2 - t1),
             coverage=per_pixel(w * (s.hit & ~s.holdout)[:, None]),
             holdout=per_pixel(w * s.holdout[:, None]),
             normal=per_pixel(w * hit * s.normal),
@@ -158,7 +211,10 @@ class Renderer:
         sized so each band costs about `pairs_per_band` gather/light pairs:
         cancelling and progress stay responsive at any sample or light count."""
         spp = max(1, self.settings.pixel_samples)
-        per = self.settings.pairs_per_band // (spp * max(1, len(self.lights)))
+        per_gather = len(self.lights)
+        if self.tree is not None:  # a cut costs about its size, a few hundred at most
+            per_gather = min(per_gather, self.settings.cut.max_cut, 256)
+        per = self.settings.pairs_per_band // (spp * max(1, per_gather))
         per = int(np.clip(per, 16, self.settings.max_band_pixels))
         return [(a, min(pixels, a + per)) for a in range(0, pixels, per)]
 
@@ -171,10 +227,13 @@ class Renderer:
         out = RenderOutput(combined=np.zeros((h, w, 4), np.float32),
                            depth=np.full((h, w, 1), BACKGROUND_DEPTH, np.float32),
                            normal=np.zeros((h, w, 3), np.float32),
-                           diffuse_color=np.zeros((h, w, 3), np.float32), stats=self.stats)
+                           diffuse_color=np.zeros((h, w, 3), np.float32),
+                           cut_size=np.zeros((h, w, 1), np.float32),
+                           error_bound=np.zeros((h, w, 1), np.float32), stats=self.stats)
         bands = self._bands(w * h)
         flat = dict(rgb=out.combined[..., :3].reshape(-1, 3), normal=out.normal.reshape(-1, 3),
-                    albedo=out.diffuse_color.reshape(-1, 3))
+                    albedo=out.diffuse_color.reshape(-1, 3), cut=out.cut_size.reshape(-1, 1),
+                    bound=out.error_bound.reshape(-1, 1))
         alpha = out.combined[..., 3].reshape(-1)
         depth = out.depth.reshape(-1)
         back = hits = 0
@@ -203,6 +262,10 @@ class Renderer:
                 depth[sl] = res["depth"]
                 self.stats.gather_points += res["gather"]
                 self.stats.eye_rays += res["rays"]
+                self.stats.cut_nodes += res["cut_nodes"]
+                self.stats.max_cut = max(self.stats.max_cut, res["max_cut"])
+                for key, sec in res["core_seconds"].items():
+                    self.stats.core_seconds[key] = self.stats.core_seconds.get(key, 0.0) + sec
                 back += res["back"]
                 hits += res["hits"]
                 done += b - a

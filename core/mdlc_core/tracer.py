@@ -33,6 +33,23 @@ def offset_origins(points: np.ndarray, geometric_normals: np.ndarray,
     return np.where(side[:, None], points + steps, points - steps)
 
 
+def shadow_rays(position, geometric_normal, steps, w, dist, target):
+    """Shadow rays (origins, unit directions, tmax) for pairs: off the gather
+    point's surface, aimed from there at the light point (a parallel shift
+    could graze past a light point that sits just off an emitting surface),
+    stopping just short of it. Directional lights (dist = inf) keep w."""
+    origins = offset_origins(position, geometric_normal, w, steps)
+    positional = np.isfinite(dist)
+    if positional.any():
+        v = target[positional] - origins[positional]
+        d = np.linalg.norm(v, axis=1)
+        w = w.copy()
+        dist = dist.copy()
+        w[positional] = v / np.maximum(d, 1e-30)[:, None]
+        dist[positional] = d
+    return origins, w, dist * (1.0 - 1e-6) - 1e-6
+
+
 class _EmbreeScene:
     """One committed Embree scene over a subset of the world triangles."""
 

@@ -11,7 +11,8 @@ A = 0.5
 
 
 def render(sc, **sampling):
-    return m.render(sc, m.RenderSettings(pixel_samples=4, lights=LightSampling(**sampling)))
+    return m.render(sc, m.RenderSettings(method="EXACT", pixel_samples=4,
+                                         lights=LightSampling(**sampling)))
 
 
 def test_point_light_inverse_square():

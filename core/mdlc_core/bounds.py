@@ -1,0 +1,86 @@
+"""Conservative upper bounds of a light-tree node's contribution to a gather
+point (Lightcuts 2005, section 4.1): I_C * M_ub * G_ub with V_ub = 1.
+
+Every bound holds for every light position in the node's box and every
+emission normal in its cone, so a cluster can never hide more light than
+its bound; tests/test_bounds.py checks this against brute force.
+
+Angles are bounded with boxes: the largest cosine between a unit axis and
+any vector in a box is found by expressing the box in a frame whose z is
+the axis (the box's bounding box in that frame, from its centre and half
+extents): with z_max its largest z and x_min^2, y_min^2 the smallest squares
+over it, cos <= z_max / sqrt(x_min^2 + y_min^2 + z_max^2), or 0 if z_max <= 0.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .light_tree import LightTree
+from .lights import DIRECTIONAL, ORIENTED
+
+_BIG = 1e30  # stands for an unbounded factor (a gather point inside a light box)
+
+
+def frames(axis: np.ndarray) -> np.ndarray:
+    """Orthonormal frames (N, 3, 3) whose rows are (t1, t2, axis)."""
+    axis = np.asarray(axis, np.float64)
+    helper = np.where((np.abs(axis[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
+    t1 = np.cross(axis, helper)
+    t1 /= np.maximum(np.linalg.norm(t1, axis=1, keepdims=True), 1e-30)
+    t2 = np.cross(axis, t1)
+    return np.stack([t1, t2, axis], axis=1)
+
+
+def max_cosine(frame: np.ndarray, centre: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """Upper bound (P,) of max(0, cos) between frame[:, 2] and any vector in
+    the box centre +- half (P, 3), from the origin."""
+    c = np.einsum("pij,pj->pi", frame, centre)
+    h = np.einsum("pij,pj->pi", np.abs(frame), half)
+    z = c[:, 2] + h[:, 2]
+    xy = np.maximum(np.abs(c[:, :2]) - h[:, :2], 0.0)
+    r2 = np.einsum("pi,pi->p", xy, xy)
+    return np.where(z > 0, z / np.sqrt(np.maximum(r2 + z * z, 1e-300)), 0.0)
+
+
+class NodeBounds:
+    """Per-node constants of a LightTree for bounding: box centre and half
+    extents, emission-cone frames."""
+
+    def __init__(self, tree: LightTree):
+        self.tree = tree
+        self.centre = 0.5 * (tree.lo + tree.hi)
+        self.half_extent = 0.5 * (tree.hi - tree.lo)
+        self.cone_frame = frames(tree.axis)
+
+    def geometric(self, position: np.ndarray, normal_frame: np.ndarray,
+                  node: np.ndarray) -> np.ndarray:
+        """Upper bound (P,) of cos(normal, w) * G over the node's lights, for
+        gather points at `position` (P, 3) with shading-normal frames
+        (P, 3, 3), against nodes (P,). G includes 1 / (d^2 + falloff) and the
+        emitter's cosine (ORIENTED) or is 1 (DIRECTIONAL)."""
+        t = self.tree
+        kind = t.kind[node]
+        directional = kind == DIRECTIONAL
+        centre = self.centre[node]
+        half = self.half_extent[node]
+        # Vectors from the gather point into the light box (DIRECTIONAL: the
+        # box of directions itself).
+        rel = np.where(directional[:, None], centre, centre - position)
+        out = max_cosine(normal_frame, rel, half)
+        positional = ~directional
+        if positional.any():
+            gap = np.maximum(np.abs(rel) - half, 0.0)
+            d2 = np.einsum("pi,pi->p", gap, gap) + t.falloff_min[node]
+            inv = np.where(d2 > 0, 1.0 / np.maximum(d2, 1e-300), _BIG)
+            out = out * np.where(positional, np.minimum(inv, _BIG), 1.0)
+        oriented = np.nonzero(kind == ORIENTED)[0]
+        if len(oriented):
+            nd = node[oriented]
+            # Directions from the lights to the gather point, against the cone.
+            c = max_cosine(self.cone_frame[nd], -rel[oriented], half[oriented])
+            theta = np.arccos(np.clip(c, -1.0, 1.0)) - t.half[nd]
+            emit = np.where(theta <= 0, 1.0, np.where(theta < 0.5 * np.pi,
+                                                      np.cos(np.minimum(theta, 0.5 * np.pi)),
+                                                      0.0))
+            out[oriented] *= emit * t.emit_max[nd]
+        return out
