@@ -1,11 +1,13 @@
-"""Blender materials -> diffuse, emissive mdlc_core.Material, with image
-textures.
+"""Blender materials -> mdlc_core.Material (Lambert base, GGX specular
+layer, emission), with image textures.
 
 Read from the node tree: Principled BSDF 'Base Color' or Diffuse BSDF
-'Color', a constant or an Image Texture feeding it; emission from an Emission
-shader or Principled 'Emission Color' x 'Emission Strength' (radiance, as in
-Cycles). Anything else falls back to the viewport colour with a warning.
-Missing images render magenta, as in Cycles.
+'Color', a constant or an Image Texture feeding it; Principled 'Metallic',
+'Roughness', 'IOR', 'Specular IOR Level' and 'Specular Tint' as constants
+(F0 = ((IOR - 1) / (IOR + 1))^2 x 2 x level, as Cycles scales it); emission
+from an Emission shader or Principled 'Emission Color' x 'Emission Strength'
+(radiance, as in Cycles). Anything else falls back to the viewport colour
+with a warning. Missing images render magenta, as in Cycles.
 """
 import numpy as np
 from mdlc_core.scene import Material, Texture
@@ -71,24 +73,24 @@ class MaterialExporter:
             self.report.warn(f"Material '{mat.name}': the {shader.bl_label} shader is not "
                              "supported yet; rendered as diffuse with its viewport colour")
             return fallback
-        emission = np.zeros(3, np.float32)
+        extra = {}
         if shader.type == "BSDF_PRINCIPLED":
-            self._check_principled(mat, shader)
-            emission = self._emission(mat, shader, "Emission Color", "Emission Strength")
+            extra = self._principled(mat, shader)
+            extra["emission"] = self._emission(mat, shader, "Emission Color",
+                                               "Emission Strength")
         socket = shader.inputs[_SHADERS[shader.type]]
         color = np.array(socket.default_value[:3], np.float32)
         source = _linked_node(socket)
         if source is None:
-            return Material(mat.name, color, emission=emission)
+            return Material(mat.name, color, **extra)
         if source.type == "TEX_IMAGE":
-            return Material(mat.name, np.ones(3, np.float32), self._texture(mat, source),
-                            emission=emission)
+            return Material(mat.name, np.ones(3, np.float32), self._texture(mat, source), **extra)
         if source.type == "RGB":
             return Material(mat.name, np.array(source.outputs[0].default_value[:3], np.float32),
-                            emission=emission)
+                            **extra)
         self.report.warn(f"Material '{mat.name}': a {source.bl_label} node drives "
                          f"'{socket.name}'; MDLC uses the socket's own colour")
-        return Material(mat.name, color, emission=emission)
+        return Material(mat.name, color, **extra)
 
     def _emission(self, mat, node, color_name, strength_name) -> np.ndarray:
         """Emitted radiance colour x strength (W m^-2 sr^-1), from the sockets'
@@ -104,15 +106,29 @@ class MaterialExporter:
             return np.zeros(3, np.float32)
         return value.astype(np.float32)
 
-    def _check_principled(self, mat, node):
-        metallic = node.inputs["Metallic"]
-        if metallic.is_linked or metallic.default_value > 0.0:
-            self.report.warn(f"Material '{mat.name}': metallic is not supported yet; "
-                             "rendered as diffuse")
+    def _principled(self, mat, node) -> dict:
+        """The specular layer's constants; warnings for what is not modelled."""
+        def value(name):
+            socket = node.inputs[name]
+            if socket.is_linked:
+                self.report.warn(f"Material '{mat.name}': nodes driving '{name}' are not "
+                                 "supported yet; using the socket's own value")
+            return socket.default_value
+
+        metallic = float(np.clip(value("Metallic"), 0.0, 1.0))
+        roughness = float(np.clip(value("Roughness"), 0.0, 1.0))
+        ior = max(float(value("IOR")), 1.0)
+        level = max(float(value("Specular IOR Level")), 0.0)
+        f0 = min(((ior - 1.0) / (ior + 1.0)) ** 2 * 2.0 * level, 1.0)
+        tint = np.array(value("Specular Tint")[:3], np.float32)
+        if roughness < 0.1 and (metallic > 0 or f0 > 0):
+            self.report.warn(f"Material '{mat.name}': roughness below 0.1 is rendered as 0.1 "
+                             "(sharp reflections of lights are not modelled yet)")
         trans = node.inputs["Transmission Weight"]
         if trans.is_linked or trans.default_value > 0.0:
             self.report.warn(f"Material '{mat.name}': transmission is not supported yet; "
-                             "rendered as diffuse")
+                             "rendered as opaque")
+        return dict(metallic=metallic, roughness=roughness, specular=f0, specular_tint=tint)
 
     def _texture(self, mat, node) -> int:
         image = node.image

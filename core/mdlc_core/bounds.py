@@ -52,12 +52,13 @@ class NodeBounds:
         self.half_extent = 0.5 * (tree.hi - tree.lo)
         self.cone_frame = frames(tree.axis)
 
-    def geometric(self, position: np.ndarray, normal_frame: np.ndarray,
-                  node: np.ndarray) -> np.ndarray:
-        """Upper bound (P,) of cos(normal, w) * G over the node's lights, for
-        gather points at `position` (P, 3) with shading-normal frames
-        (P, 3, 3), against nodes (P,). G includes 1 / (d^2 + falloff) and the
-        emitter's cosine (ORIENTED) or is 1 (DIRECTIONAL)."""
+    def terms(self, position: np.ndarray, axis_frames: list[np.ndarray],
+              node: np.ndarray):
+        """Bounds over the node's lights for gather points at `position`
+        (P, 3) against nodes (P,): G_ub (P,), the bound of G (1 / (d^2 +
+        falloff), times the emitter's cosine and spread for ORIENTED, 1 for
+        DIRECTIONAL), and for each frame (P, 3, 3) of `axis_frames` the bound
+        of max(0, cos(axis, w)) over the directions w to the lights."""
         t = self.tree
         kind = t.kind[node]
         directional = kind == DIRECTIONAL
@@ -66,21 +67,22 @@ class NodeBounds:
         # Vectors from the gather point into the light box (DIRECTIONAL: the
         # box of directions itself).
         rel = np.where(directional[:, None], centre, centre - position)
-        out = max_cosine(normal_frame, rel, half)
+        cosines = [max_cosine(f, rel, half) for f in axis_frames]
+        g = np.ones(len(node))
         positional = ~directional
         if positional.any():
             gap = np.maximum(np.abs(rel) - half, 0.0)
             d2 = np.einsum("pi,pi->p", gap, gap) + t.falloff_min[node]
             inv = np.where(d2 > 0, 1.0 / np.maximum(d2, 1e-300), _BIG)
-            out = out * np.where(positional, np.minimum(inv, _BIG), 1.0)
+            g = np.where(positional, np.minimum(inv, _BIG), 1.0)
         oriented = np.nonzero(kind == ORIENTED)[0]
         if len(oriented):
             nd = node[oriented]
             # Directions from the lights to the gather point, against the cone.
             c = max_cosine(self.cone_frame[nd], -rel[oriented], half[oriented])
             theta = np.arccos(np.clip(c, -1.0, 1.0)) - t.half[nd]
-            emit = np.where(theta <= 0, 1.0, np.where(theta < 0.5 * np.pi,
-                                                      np.cos(np.minimum(theta, 0.5 * np.pi)),
-                                                      0.0))
-            out[oriented] *= emit * t.emit_max[nd]
-        return out
+            emit = np.where(theta <= 0, 1.0,
+                            np.where(theta < 0.5 * np.pi,
+                                     np.cos(np.minimum(theta, 0.5 * np.pi)), 0.0))
+            g[oriented] *= emit * t.emit_max[nd]
+        return g, cosines

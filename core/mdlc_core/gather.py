@@ -28,7 +28,9 @@ class EyeSamples:
     pixel: index of the sample's pixel within the band.
     weight: S_j, the normalised filter weight.
     hit: bool; for hits: position, normal (shading, facing the eye),
-    geometric_normal (facing the eye), albedo, emission (radiance the
+    geometric_normal (facing the eye), albedo (the diffuse lobe's
+    reflectance), specular_f0, specular_white, alpha (the specular lobe's
+    weights and GGX roughness, materials.SurfaceLobes), emission (radiance the
     surface emits towards the eye), depth (view-axis distance), holdout (bool).
     """
     pixel: np.ndarray
@@ -41,6 +43,9 @@ class EyeSamples:
     normal: np.ndarray
     geometric_normal: np.ndarray
     albedo: np.ndarray
+    specular_f0: np.ndarray
+    specular_white: np.ndarray
+    alpha: np.ndarray
     emission: np.ndarray
     depth: np.ndarray
     holdout: np.ndarray
@@ -81,6 +86,9 @@ def trace_eye_samples(camera: CameraModel, geometry: Geometry, materials: Materi
     normal = np.zeros((n, 3))
     gnormal = np.zeros((n, 3))
     albedo = np.zeros((n, 3))
+    f0 = np.zeros((n, 3))
+    white = np.zeros(n)
+    alpha = np.ones(n)
     emission = np.zeros((n, 3))
     depth = np.full(n, np.inf)
     holdout = np.zeros(n, bool)
@@ -105,7 +113,10 @@ def trace_eye_samples(camera: CameraModel, geometry: Geometry, materials: Materi
         position[hit] = p
         normal[hit] = ns
         gnormal[hit] = ng
-        albedo[hit] = materials.albedo(geometry.tri_material[th], uv)
+        lobes = materials.lobes(geometry.tri_material[th], uv,
+                                np.einsum("ij,ij->i", ns, -d[hit]))
+        albedo[hit], f0[hit], white[hit], alpha[hit] = (lobes.diffuse, lobes.f0, lobes.white,
+                                                        lobes.alpha)
         emission[hit] = materials.emitted(geometry.tri_material[th])
         depth[hit] = camera.depth(p)
         holdout[hit] = geometry.holdout_mask[th]
@@ -113,4 +124,5 @@ def trace_eye_samples(camera: CameraModel, geometry: Geometry, materials: Materi
     return EyeSamples(pixel=pixel, weight=np.asarray(weight, np.float64), hit=hit,
                       origin=o, direction=d, t=np.where(hit, t, np.inf), position=position,
                       normal=normal, geometric_normal=gnormal, albedo=albedo,
+                      specular_f0=f0, specular_white=white, alpha=alpha,
                       emission=emission, depth=depth, holdout=holdout, backface=backface)

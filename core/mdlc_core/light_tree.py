@@ -6,9 +6,12 @@ holds the summed RGB intensity of its lights, a bounding box of their
 positions (DIRECTIONAL: of their unit directions), a cone bounding their
 emission normals (ORIENTED; half-angle pi elsewhere), the largest emission
 factor any of its lights reaches along its normal (ORIENTED spread), the
-smallest falloff offset, and a representative light drawn in proportion to
-luminance (a child keeps its parent's representative with probability
-I_child / I_parent, so splitting costs one new shadow ray).
+smallest falloff offset, and R representative lights, each drawn in
+proportion to luminance (a child keeps its parent's representative with
+probability I_child / I_parent, so splitting costs one new shadow ray).
+Gather points use the R independent sets in turn: the error a fixed
+representative makes is then different for neighbouring samples and averages
+out within a pixel instead of lying on the image as a fixed pattern.
 
 Two builders, measured in tools/bench_light_tree.py:
 - "agglomerative": parallel locally-ordered clustering (Walter et al. 2008,
@@ -39,7 +42,8 @@ class LightTree:
     axis (N, 3), half (N,) emission cone (radians, pi = every direction);
     emit_max (N,) bound on the emission factor along the axis (1 without
     spread); falloff_min (N,) m^2; kind (N,); left, right (N,) children or -1;
-    rep (N,) representative light point; roots: one node per kind present.
+    rep (R, N) representative light points, one row per set; roots: one node
+    per kind present.
     """
     lo: np.ndarray
     hi: np.ndarray
@@ -111,7 +115,7 @@ def _metric(lum, lo, hi, half, c2):
 class _Builder:
     """Growing node arrays; leaves first."""
 
-    def __init__(self, lights: LightPoints, capacity: int):
+    def __init__(self, lights: LightPoints, capacity: int, representatives: int):
         m = len(lights)
         self.n = m
         directional = lights.kind == DIRECTIONAL
@@ -137,8 +141,8 @@ class _Builder:
         self.kind[:m] = lights.kind
         self.left = np.full(capacity, -1, np.int64)
         self.right = np.full(capacity, -1, np.int64)
-        self.rep = np.zeros(capacity, np.int64)
-        self.rep[:m] = np.arange(m)
+        self.rep = np.zeros((representatives, capacity), np.int64)
+        self.rep[:, :m] = np.arange(m)
 
     def merge(self, a: np.ndarray, b: np.ndarray, gen: np.random.Generator) -> np.ndarray:
         """New parents of node pairs (a[k], b[k]); returns their indices."""
@@ -156,14 +160,15 @@ class _Builder:
         self.kind[idx] = self.kind[a]
         self.left[idx], self.right[idx] = a, b
         share = self.lum[a] / np.maximum(self.lum[idx], 1e-300)
-        self.rep[idx] = np.where(gen.random(k) < share, self.rep[a], self.rep[b])
+        pick = gen.random((len(self.rep), k)) < share
+        self.rep[:, idx] = np.where(pick, self.rep[:, a], self.rep[:, b])
         return idx
 
     def finish(self, roots: list[int]) -> LightTree:
         n = self.n
         return LightTree(self.lo[:n], self.hi[:n], self.intensity[:n], self.lum[:n],
                          self.axis[:n], self.half[:n], self.emit_max[:n], self.falloff_min[:n],
-                         self.kind[:n], self.left[:n], self.right[:n], self.rep[:n],
+                         self.kind[:n], self.left[:n], self.right[:n], self.rep[:, :n],
                          np.array(roots, np.int64))
 
 
@@ -224,11 +229,11 @@ BUILDERS = {"agglomerative": _build_agglomerative, "morton": _build_morton}
 
 
 def build_light_tree(lights: LightPoints, builder: str = "agglomerative",
-                     seed: int = 0) -> LightTree:
+                     seed: int = 0, representatives: int = 8) -> LightTree:
     """One tree per light kind over every light point with positive luminance
     (the others can never contribute and stay out of every cut)."""
     m = len(lights)
-    b = _Builder(lights, max(1, 2 * m))
+    b = _Builder(lights, max(1, 2 * m), max(1, representatives))
     gen = rng(seed + 7)
     roots = []
     build = BUILDERS[builder]

@@ -1,35 +1,83 @@
-"""Material evaluation at surface hits: diffuse (Lambertian) reflectance and
-emitted radiance."""
+"""Material evaluation at surface hits: the weights of the diffuse and
+specular lobes, and emitted radiance."""
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
 from . import textures
+from .microfacet import ALPHA_MIN, directional_albedo
 from .scene import Scene
+
+_LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
+DEFAULT_SPECULAR = 0.04  # Principled defaults: IOR 1.5, Specular IOR Level 0.5
+
+
+@dataclass
+class SurfaceLobes:
+    """Lobe weights at N surface points: diffuse (N, 3) reflectance of the
+    Lambertian base (already scaled by what the specular layer reflects);
+    f0 (N, 3) and white (N,) weight the specular terms s(1 - k) and s k
+    (microfacet.lobe_terms); alpha (N,) GGX roughness; glossy (N,) bool,
+    whether the point has a specular lobe at all."""
+    diffuse: np.ndarray
+    f0: np.ndarray
+    white: np.ndarray
+    alpha: np.ndarray
+    glossy: np.ndarray
 
 
 class MaterialTable:
     """Per-material constants as arrays, indexed by global material id.
-    Id -1 (no material) is Blender's default grey (0.8)."""
+    Id -1 (no material) is Blender's default: Principled, grey 0.8."""
 
     def __init__(self, scene: Scene):
         self.scene = scene
-        colors = [m.base_color for m in scene.materials] + [np.full(3, 0.8)]
-        self.base_color = np.asarray(colors, np.float64).reshape(-1, 3)
-        self.texture = np.array([m.texture for m in scene.materials] + [-1], np.int64)
-        emission = [m.emission for m in scene.materials] + [np.zeros(3)]
-        self.emission = np.asarray(emission, np.float64).reshape(-1, 3)
+        mats = scene.materials
+        self.base_color = np.asarray([m.base_color for m in mats] + [np.full(3, 0.8)],
+                                     np.float64).reshape(-1, 3)
+        self.texture = np.array([m.texture for m in mats] + [-1], np.int64)
+        self.emission = np.asarray([m.emission for m in mats] + [np.zeros(3)],
+                                   np.float64).reshape(-1, 3)
+        self.metallic = np.clip([m.metallic for m in mats] + [0.0], 0.0, 1.0)
+        rough = np.clip([m.roughness for m in mats] + [0.5], 0.0, 1.0)
+        self.alpha = np.maximum(rough ** 2, ALPHA_MIN)
+        self.specular = np.clip([m.specular for m in mats] + [DEFAULT_SPECULAR], 0.0, 1.0)
+        self.tint = np.asarray([m.specular_tint for m in mats] + [np.ones(3)],
+                               np.float64).reshape(-1, 3)
+        self.has_glossy = bool(((self.specular > 0) | (self.metallic > 0)).any())
+
+    def _index(self, material: np.ndarray) -> np.ndarray:
+        return np.where(material < 0, len(self.base_color) - 1, material)
 
     def emitted(self, material: np.ndarray) -> np.ndarray:
         """Emitted radiance (N, 3) for material ids (N,)."""
-        return self.emission[np.where(material < 0, len(self.emission) - 1, material)]
+        return self.emission[self._index(material)]
 
     def albedo(self, material: np.ndarray, uv: np.ndarray) -> np.ndarray:
-        """Diffuse reflectance (N, 3) for material ids (N,) at uv (N, 2)."""
-        mat = np.where(material < 0, len(self.base_color) - 1, material)
+        """Base colour (N, 3) for material ids (N,) at uv (N, 2)."""
+        mat = self._index(material)
         out = self.base_color[mat].copy()
         tex = self.texture[mat]
         for t in np.unique(tex[tex >= 0]):
             sel = tex == t
             out[sel] *= textures.sample(self.scene.textures[t], uv[sel])
         return out
+
+    def lobes(self, material: np.ndarray, uv: np.ndarray, cos_o: np.ndarray) -> SurfaceLobes:
+        """Lobe weights for material ids (N,) at uv (N, 2), seen at cos_o =
+        n . wo (N,). Metals: F0 = base colour, no diffuse; dielectrics: F0 =
+        specular x tint over a base scaled by 1 - E(cos_o)."""
+        mat = self._index(material)
+        base = self.albedo(material, uv)
+        metal = self.metallic[mat][:, None]
+        spec = self.specular[mat]
+        alpha = self.alpha[mat]
+        f0_dielectric = spec[:, None] * self.tint[mat]
+        layer = directional_albedo(cos_o, alpha, f0_dielectric @ _LUMINANCE)
+        layer = np.where(spec > 0, layer, 0.0)[:, None]
+        diffuse = (1.0 - metal) * base * (1.0 - layer)
+        f0 = (1.0 - metal) * f0_dielectric + metal * base
+        white = (1.0 - metal[:, 0]) * (spec > 0) + metal[:, 0]
+        return SurfaceLobes(diffuse, f0, white, alpha, white > 0)

@@ -22,7 +22,7 @@ from .bounds import NodeBounds
 from .exact import shade_exact
 from .light_tree import LUMINANCE, build_light_tree
 from .lightcuts import CutSettings, shade_lightcuts
-from .gather import pixel_sample_positions, trace_eye_samples
+from .gather import EyeSamples, pixel_sample_positions, trace_eye_samples
 from .geometry import build_geometry
 from .emissive import emissive_light_points
 from .lights import LightPoints, LightSampling, discretise_lights
@@ -30,9 +30,24 @@ from .world import background, world_light_points
 from .materials import MaterialTable
 from .pixel_filter import PixelFilter
 from .scene import Scene
+from .shading import ShadingPoints
 from .tracer import Tracer
 
 BACKGROUND_DEPTH = 1.0e10  # Blender's Depth for rays that hit nothing
+
+
+def shading_points(s: EyeSamples, lit: np.ndarray, rep_set: np.ndarray) -> ShadingPoints:
+    """The eye samples `lit` as gather points: lobe weights times the filter
+    weight S_j; three lobes only when some point is glossy."""
+    weight = s.weight[lit, None]
+    diffuse = weight * s.albedo[lit] / np.pi
+    if (s.specular_white[lit] > 0).any():
+        white = np.repeat(weight * s.specular_white[lit, None], 3, axis=1)
+        coefficient = np.stack([diffuse, weight * s.specular_f0[lit], white], axis=1)
+    else:
+        coefficient = diffuse[:, None, :]
+    return ShadingPoints(s.position[lit], s.normal[lit], s.geometric_normal[lit],
+                         -s.direction[lit], s.alpha[lit], coefficient, rep_set)
 
 
 class Cancelled(Exception):
@@ -132,7 +147,8 @@ class Renderer:
         t3 = time.perf_counter()
         self.tree = self.node_bounds = None
         if settings.method == "LIGHTCUTS":
-            self.tree = build_light_tree(self.lights, settings.tree_builder, sampling.seed)
+            self.tree = build_light_tree(self.lights, settings.tree_builder, sampling.seed,
+                                         settings.cut.representatives)
             self.node_bounds = NodeBounds(self.tree)
         elif settings.method != "EXACT":
             raise ValueError(f"unknown method {settings.method!r}")
@@ -156,19 +172,19 @@ class Renderer:
                               x, y, slot, weight)
         t1 = time.perf_counter()
         lit = s.hit & ~s.holdout & (s.weight > 0)
-        coefficient = (s.weight / np.pi)[lit, None] * s.albedo[lit]
+        # Each sample of a pixel uses another representative set, shifted per pixel.
+        sample = np.arange(len(x)) % spp
+        rep_set = sample + (px.astype(np.int64) * 7919 + py.astype(np.int64) * 104729)[slot]
+        points = shading_points(s, lit, rep_set[lit])
         radiance = np.zeros((len(x), 3))
         cut = np.zeros(len(x))
         bound = np.zeros(len(x))
         if self.tree is None:
-            radiance[lit] = shade_exact(s.position[lit], s.normal[lit], s.geometric_normal[lit],
-                                        coefficient, self.lights, self.tracer)
+            radiance[lit] = shade_exact(points, self.lights, self.tracer)
             cut[lit] = len(self.lights)  # the exact sum's "cut" is every light point
         else:
-            res = shade_lightcuts(s.position[lit], s.normal[lit], s.geometric_normal[lit],
-                                  coefficient, s.weight[lit] * self.settings.cut.floor,
-                                  self.lights, self.tree, self.node_bounds, self.tracer,
-                                  self.settings.cut)
+            res = shade_lightcuts(points, s.weight[lit] * self.settings.cut.floor, self.lights,
+                                  self.tree, self.node_bounds, self.tracer, self.settings.cut)
             radiance[lit], cut[lit], bound[lit] = res.radiance, res.cut_size, res.error_bound
         t2 = time.perf_counter()
         direct = emitted_radiance(self.scene.lights, s.origin, s.direction, s.t) + s.emission

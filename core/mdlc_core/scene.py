@@ -66,10 +66,16 @@ class Texture:
 
 @dataclass
 class Material:
-    """A diffuse (Lambertian) material, optionally emissive.
+    """A Principled-style material: a Lambertian base under a GGX specular
+    layer (dielectric, or metallic), optionally emissive.
 
     base_color: linear RGB reflectance, multiplied by `texture` when set.
     texture: index into Scene.textures, or -1.
+    metallic: 0 dielectric .. 1 metal (specular colour = base colour, no diffuse).
+    roughness: Principled roughness (GGX alpha = roughness^2).
+    specular: the dielectric layer's reflectance at normal incidence (F0;
+    0.04 for Principled's defaults, IOR 1.5 and Specular IOR Level 0.5;
+    0 = pure Lambert), tinted by specular_tint (RGB).
     emission: emitted radiance, W/(m^2 sr) per RGB channel, from both sides
     (Cycles: colour x strength).
     """
@@ -77,6 +83,10 @@ class Material:
     base_color: np.ndarray = field(default_factory=lambda: np.full(3, 0.8, np.float32))
     texture: int = -1
     emission: np.ndarray = field(default_factory=lambda: np.zeros(3, np.float32))
+    metallic: float = 0.0
+    roughness: float = 0.5
+    specular: float = 0.0
+    specular_tint: np.ndarray = field(default_factory=lambda: np.ones(3, np.float32))
 
 
 @dataclass

@@ -1,6 +1,9 @@
 """The unoccluded pair term S_j M_ji G_ji I_i for gather/light pairs.
 
-Gather points are diffuse: M = albedo / pi * max(0, n . w_i). G is
+M is a sum of lobes, each a scalar term times an RGB weight of the gather
+point (ShadingPoints.coefficient): the diffuse lobe max(0, n . w_i) with
+weight S_j albedo / pi and, for glossy points, the GGX terms s(1 - k) and
+s k with weights S_j F0 and S_j white (microfacet.py). G is
 1 / (d^2 + falloff_offset) for positional lights (times the emitter cosine
 and spread for ORIENTED points, the spot mask for spots) and 1 for
 DIRECTIONAL ones. The visibility V is traced separately by the caller.
@@ -14,7 +17,37 @@ from __future__ import annotations
 
 import numpy as np
 
+from dataclasses import dataclass
+
 from .lights import DIRECTIONAL, NO_SPOT, ORIENTED, LightPoints
+from .microfacet import lobe_terms
+
+
+@dataclass
+class ShadingPoints:
+    """P gather points to light: position, normal (shading, facing the eye),
+    geometric_normal, wo (unit, towards the eye) (P, 3); alpha (P,) GGX
+    roughness; coefficient (P, L, 3) RGB weight of each lobe's term: L = 1
+    (diffuse only) or 3 (diffuse, specular F0, specular white); rep_set (P,)
+    which of the light tree's representative sets each point uses."""
+    position: np.ndarray
+    normal: np.ndarray
+    geometric_normal: np.ndarray
+    wo: np.ndarray
+    alpha: np.ndarray
+    coefficient: np.ndarray
+    rep_set: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.rep_set is None:
+            self.rep_set = np.zeros(len(self.position), np.int64)
+
+    def __len__(self) -> int:
+        return len(self.position)
+
+    @property
+    def lobes(self) -> int:
+        return self.coefficient.shape[1]
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -43,11 +76,13 @@ def spread_attenuation(cos_emit: np.ndarray, tan_half, norm) -> np.ndarray:
     return np.where(finite, np.maximum((np.where(finite, tan_half, 0.0) - tan_t) * norm, 0.0), 1.0)
 
 
-def pair_terms(position: np.ndarray, normal: np.ndarray, lights: LightPoints, li: np.ndarray):
+def pair_terms(position: np.ndarray, normal: np.ndarray, lights: LightPoints, li: np.ndarray,
+               wo: np.ndarray | None = None, alpha: np.ndarray | None = None):
     """Geometry of pairs: returns g (...), the scalar factor such that the
-    pair's unoccluded value is S_j albedo / pi * I_li * g; w (..., 3), the
-    unit direction to the light; dist (...), the distance to the light point
-    (inf for DIRECTIONAL)."""
+    pair's unoccluded diffuse value is S_j albedo / pi * I_li * g, or with wo
+    and alpha given, terms (..., 3) of the three lobes (g, G s(1 - k), G s k);
+    w (..., 3), the unit direction to the light; dist (...), the distance to
+    the light point (inf for DIRECTIONAL)."""
     kind = lights.kind[li]
     target = lights.position[li]
     directional = kind == DIRECTIONAL
@@ -57,7 +92,7 @@ def pair_terms(position: np.ndarray, normal: np.ndarray, lights: LightPoints, li
     d2 = _dot(v, v)
     dist = np.sqrt(d2)
     w = v / np.maximum(dist, 1e-30)[..., None]
-    g = np.maximum(_dot(normal, w), 0.0)
+    g = np.ones(d2.shape)  # G, without the receiver's cosine
     positional = ~directional
     if positional.any():
         falloff = 1.0 / np.maximum(d2 + lights.falloff_offset[li], 1e-30)
@@ -78,17 +113,19 @@ def pair_terms(position: np.ndarray, normal: np.ndarray, lights: LightPoints, li
         local = np.einsum("...ij,...j->...i", lights.spot_to_local[li], -w)
         mask = spot_attenuation(local, cos_half, lights.spot_smooth[li])
         g *= np.where(spot, mask, 1.0)
-    return g, w, dist
+    diffuse = g * np.maximum(_dot(normal, w), 0.0)
+    if wo is None:
+        return diffuse, w, dist
+    s1, s2 = lobe_terms(normal, wo, w, alpha)
+    return np.stack(np.broadcast_arrays(diffuse, g * s1, g * s2), axis=-1), w, dist
 
 
-def pair_values(position: np.ndarray, normal: np.ndarray, coefficient: np.ndarray,
-                lights: LightPoints, li: np.ndarray):
-    """Unoccluded contribution of a list of pairs.
-
-    position, normal (P, 3): gather point of each pair; coefficient (P, 3):
-    S_j * albedo / pi; li (P,): light point of each pair.
-    Returns value (P, 3) (radiance contribution to the pixel, W/(m^2 sr)),
-    w (P, 3) unit direction to the light, dist (P,) (inf for DIRECTIONAL).
-    """
-    g, w, dist = pair_terms(position, normal, lights, li)
-    return coefficient * lights.intensity[li] * g[:, None], w, dist
+def shading_terms(points: ShadingPoints, gi: np.ndarray, lights: LightPoints, li: np.ndarray):
+    """pair_terms for gather points gi of `points` (any index array
+    broadcastable against li) with as many lobes as the points have: terms
+    (..., L), w, dist."""
+    if points.lobes == 1:
+        g, w, dist = pair_terms(points.position[gi], points.normal[gi], lights, li)
+        return g[..., None], w, dist
+    return pair_terms(points.position[gi], points.normal[gi], lights, li, points.wo[gi],
+                      points.alpha[gi])

@@ -34,3 +34,55 @@ def centre(out, k=2):
     """Mean RGB of the central k x k pixels."""
     h, w = out.combined.shape[:2]
     return out.combined[h // 2 - k // 2:h // 2 + k // 2, w // 2 - k // 2:w // 2 + k // 2, :3].mean((0, 1))
+
+
+def box(lo, hi, name="box"):
+    """An axis-aligned box mesh from corner lo to corner hi (flat normals)."""
+    lo, hi = np.asarray(lo, np.float32), np.asarray(hi, np.float32)
+    corners = np.array([[x, y, z] for z in (0, 1) for y in (0, 1) for x in (0, 1)], np.float32)
+    p = lo + corners * (hi - lo)
+    quads = [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
+    tris = np.array([t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))], np.int32)
+    e1, e2 = p[tris[:, 1]] - p[tris[:, 0]], p[tris[:, 2]] - p[tris[:, 0]]
+    n = np.cross(e1, e2)
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    return m.Mesh(name, p, tris, np.repeat(n[:, None], 3, axis=1).astype(np.float32),
+                  np.zeros(len(tris), np.int32))
+
+
+def look_at(eye, target, up=(0, 0, 1)):
+    """Camera-to-world matrix looking from eye to target (camera -Z forward)."""
+    eye, target, up = (np.asarray(v, np.float64) for v in (eye, target, up))
+    f = target - eye
+    f /= np.linalg.norm(f)
+    r = np.cross(f, up)
+    r /= np.linalg.norm(r)
+    u = np.cross(r, f)
+    mat = np.eye(4)
+    mat[:3, 0], mat[:3, 1], mat[:3, 2], mat[:3, 3] = r, u, -f, eye
+    return mat
+
+
+def many_lights_scene(count, width=32, height=24, glossy=False, seed=0, low=0.5):
+    """A floor with three boxes under `count` point lights of random colour
+    scattered between heights `low` and 3 m, 1000 W in all, seen obliquely.
+    glossy: the floor gets a GGX layer (F0 0.04, roughness 0.3) and one box
+    is metal (roughness 0.4)."""
+    rng = np.random.default_rng(seed)
+    cam = m.Camera(matrix=look_at((0, -7, 5), (0, 0, 0)), width=width, height=height)
+    sc = m.Scene(camera=cam)
+    sc.meshes += [plane(20.0), box((-2, -1, 0), (-1, 0, 1.2)), box((0.5, -0.5, 0), (1.5, 1.5, 0.6)),
+                  box((-0.5, 1.5, 0), (0.2, 2.2, 2.0))]
+    floor = m.Material("floor", np.array([0.6, 0.55, 0.5], np.float32),
+                       specular=0.04 if glossy else 0.0, roughness=0.3)
+    metal = m.Material("metal", np.array([0.9, 0.7, 0.4], np.float32),
+                       metallic=1.0 if glossy else 0.0, roughness=0.4)
+    grey = m.Material("grey", np.full(3, 0.7, np.float32))
+    sc.materials += [floor, metal, grey]
+    for mesh, mat in ((0, 0), (1, 1), (2, 2), (3, 2)):
+        sc.instances.append(m.Instance(mesh, np.eye(4), np.array([mat])))
+    pos = np.c_[rng.uniform(-5, 5, (count, 2)), rng.uniform(low, 3.0, count)]
+    color = rng.uniform(0.2, 1.0, (count, 3))
+    for i in range(count):
+        sc.lights.append(m.Light(f"p{i}", "POINT", color[i], 1000.0 / count, translate(*pos[i])))
+    return sc

@@ -7,7 +7,7 @@ import mdlc_core as m
 from mdlc_core.exact import shade_exact
 from mdlc_core.geometry import build_geometry
 from mdlc_core.lights import LightSampling, discretise_lights
-from mdlc_core.shading import pair_values
+from mdlc_core.shading import ShadingPoints, shading_terms
 from mdlc_core.tracer import Tracer, offset_origins
 from scenes import floor_scene, plane, translate
 
@@ -27,7 +27,8 @@ def occluder_scene():
     return sc
 
 
-def test_vectorised_sum_equals_per_pair_loop():
+@pytest.mark.parametrize("glossy", [False, True])
+def test_vectorised_sum_equals_per_pair_loop(glossy):
     sc = occluder_scene()
     g = build_geometry(sc)
     tracer = Tracer(g.vertices, g.triangles, g.camera_mask, g.shadow_mask)
@@ -36,18 +37,21 @@ def test_vectorised_sum_equals_per_pair_loop():
     n = 40
     pos = np.c_[rng.uniform(-0.8, 0.8, (n, 2)), np.zeros(n)]
     normal = np.tile([0.0, 0, 1], (n, 1))
-    coef = rng.uniform(0.01, 0.2, (n, 3))
-    fast = shade_exact(pos, normal, normal, coef, lights, tracer)
+    wo = rng.normal(size=(n, 3))
+    wo[:, 2] = np.abs(wo[:, 2]) + 0.2
+    wo /= np.linalg.norm(wo, axis=1, keepdims=True)
+    coef = rng.uniform(0.01, 0.2, (n, 3 if glossy else 1, 3))
+    points = ShadingPoints(pos, normal, normal, wo, rng.uniform(0.05, 0.5, n), coef)
+    fast = shade_exact(points, lights, tracer)
     slow = np.zeros((n, 3))
     for j in range(n):
         for i in range(len(lights)):
-            v, w, d = pair_values(pos[j:j + 1], normal[j:j + 1], coef[j:j + 1], lights,
-                                  np.array([i]))
-            if v.max() <= 0:
+            t, w, d = shading_terms(points, np.array([j]), lights, np.array([i]))
+            if t.max() <= 0:
                 continue
             o = offset_origins(pos[j:j + 1], normal[j:j + 1], w)
             if not tracer.occluded(o, w, d * (1 - 1e-6) - 1e-6)[0]:
-                slow[j] += v[0]
+                slow[j] += (coef[j] * t[0][:, None]).sum(axis=0) * lights.intensity[i]
     assert fast == pytest.approx(slow, rel=1e-9, abs=1e-12)
     assert (fast.sum(axis=1) > 0).sum() > n // 2  # most points are lit
 
