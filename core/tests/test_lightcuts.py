@@ -1,0 +1,202 @@
+"""Light trees, node bounds and lightcuts against the exact sum over the
+same light points."""
+import numpy as np
+import pytest
+
+import mdlc_core as m
+from mdlc_core.bounds import NodeBounds
+from mdlc_core.heap_cut import heap_cuts
+from mdlc_core.light_tree import LUMINANCE, build_light_tree
+from mdlc_core.lightcuts import CutSettings, _Bounds, shade_lightcuts
+from mdlc_core.lights import DIRECTIONAL, OMNI, ORIENTED, LightPoints, make_points
+from mdlc_core.shading import ShadingPoints, shading_terms
+from scenes import floor_scene, many_lights_scene, translate
+
+BUILDERS = ["agglomerative", "morton"]
+
+
+def mixed_lights(n=600, seed=0):
+    """Every kind with every per-point option: spots, falloff offsets, spreads."""
+    rng = np.random.default_rng(seed)
+    k = n // 4
+    pos = np.c_[rng.uniform(-2, 2, (k, 2)), rng.uniform(0.05, 2, k)]
+    omni = make_points(OMNI, pos, np.zeros(3), rng.uniform(0, 1, (k, 3)), 0, falloff_offset=0.01)
+    spot_m = np.eye(4)
+    spot_m[:3, :3] = [[1, 0, 0], [0, 0.8, -0.6], [0, 0.6, 0.8]]
+    spots = make_points(OMNI, pos + 0.3, np.zeros(3), rng.uniform(0, 1, (k, 3)), 1, spot_m,
+                        spot=(np.cos(0.5), 4.0))
+    normal = rng.normal(size=(k, 3))
+    normal[:, 2] = -np.abs(normal[:, 2]) - 0.5
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    area = LightPoints.concatenate([
+        make_points(ORIENTED, pos[i:i + 1] - 0.2, normal[i], rng.uniform(0, 1, 3), 2,
+                    spread=(np.tan(0.6), 1.0 / (np.tan(0.6) - 0.6)) if i % 2 else None)
+        for i in range(k)])
+    d = rng.normal(size=(k, 3))
+    d[:, 2] = np.abs(d[:, 2])
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    sun = make_points(DIRECTIONAL, d, np.zeros(3), rng.uniform(0, 0.1, (k, 3)), 3)
+    return LightPoints.concatenate([omni, spots, area, sun])
+
+
+def random_points(n, glossy, seed=1):
+    rng = np.random.default_rng(seed)
+    pos = np.c_[rng.uniform(-2.5, 2.5, (n, 2)), rng.uniform(-0.2, 0.5, n)]
+    normal = rng.normal(size=(n, 3))
+    normal[:, 2] = np.abs(normal[:, 2]) + 0.3
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    wo = rng.normal(size=(n, 3))
+    wo += normal * (np.abs(wo @ np.ones(3))[:, None] + 0.1)
+    wo /= np.linalg.norm(wo, axis=1, keepdims=True)
+    wo = np.where((np.einsum("ij,ij->i", wo, normal) > 0.05)[:, None], wo, normal)
+    coef = rng.uniform(0.01, 0.3, (n, 3 if glossy else 1, 3))
+    return ShadingPoints(pos, normal, normal, wo, rng.uniform(0.01, 0.6, n), coef)
+
+
+def leaf_sets(tree):
+    """For every node, the light points under it (lists, by DFS)."""
+    sets = [None] * len(tree)
+    for root in tree.roots:
+        stack = [(int(root), False)]
+        while stack:
+            node, done = stack.pop()
+            if tree.left[node] < 0:
+                sets[node] = [node]
+            elif done:
+                sets[node] = sets[tree.left[node]] + sets[tree.right[node]]
+            else:
+                stack += [(node, True), (int(tree.left[node]), False),
+                          (int(tree.right[node]), False)]
+    return sets
+
+
+@pytest.mark.parametrize("builder", BUILDERS)
+def test_tree_partitions_the_lights(builder):
+    lights = mixed_lights()
+    lights.intensity[::37] = 0.0  # zero-power lights stay out of the tree
+    tree = build_light_tree(lights, builder, representatives=3)
+    sets = leaf_sets(tree)
+    under = np.concatenate([sets[r] for r in tree.roots])
+    assert sorted(under) == sorted(np.nonzero(lights.intensity.sum(1) > 0)[0])
+    assert len(tree.roots) == 3
+    inner = np.nonzero(tree.left >= 0)[0]
+    for node in inner:
+        leaves = np.array(sets[node])
+        assert np.allclose(tree.intensity[node], lights.intensity[leaves].sum(0))
+        assert (tree.lo[node] <= lights.position[leaves].min(0) + 1e-12).all()
+        assert (tree.hi[node] >= lights.position[leaves].max(0) - 1e-12).all()
+        assert len(set(lights.kind[leaves])) == 1
+        assert set(tree.rep[:, node]) <= set(leaves)
+        if lights.kind[leaves[0]] == ORIENTED:
+            cos = lights.normal[leaves] @ tree.axis[node]
+            assert (np.arccos(np.clip(cos, -1, 1)) <= tree.half[node] + 1e-9).all()
+
+
+@pytest.mark.parametrize("glossy", [False, True])
+def test_bounds_hold_for_every_light_of_a_node(glossy):
+    """The bound of a node at a gather point is at least the summed
+    unoccluded contribution of all its lights, for every kind and lobe."""
+    lights = mixed_lights(400)
+    tree = build_light_tree(lights, "agglomerative")
+    sets = leaf_sets(tree)
+    points = random_points(300, glossy)
+    bound = _Bounds(points, NodeBounds(tree))
+    rng = np.random.default_rng(5)
+    nodes = rng.choice(np.nonzero(tree.left >= 0)[0], 150, replace=False)
+    checked = 0
+    for node in nodes:
+        leaves = np.array(sets[node])
+        g = np.repeat(np.arange(len(points)), len(leaves))
+        li = np.tile(leaves, len(points))
+        t, _, _ = shading_terms(points, g, lights, li)
+        value = np.einsum("pl,plc,pc->p", t, points.coefficient[g] * LUMINANCE,
+                          lights.intensity[li])
+        exact = np.bincount(g, weights=value, minlength=len(points))
+        b = bound(np.arange(len(points)), np.full(len(points), node))
+        assert (exact <= b * (1 + 1e-9) + 1e-300).all(), node
+        checked += int((exact > 0).sum())
+    assert checked > 5000
+
+
+def render_pair(scene, spp, **cut):
+    """(lightcut, exact) RenderOutputs of the same scene and light points."""
+    out = []
+    for method in ("LIGHTCUTS", "EXACT"):
+        settings = m.RenderSettings(method=method, pixel_samples=spp, cut=CutSettings(**cut))
+        out.append(m.render(scene, settings))
+    return out
+
+
+def pixel_errors(a, b, floor=1e-3):
+    la, lb = a.combined[..., :3] @ LUMINANCE, b.combined[..., :3] @ LUMINANCE
+    keep = lb > floor
+    return np.abs(la - lb)[keep] / lb[keep]
+
+
+@pytest.mark.parametrize("count, glossy, size, spp", [
+    (1000, False, (32, 24), 16), (1000, True, (32, 24), 16), (10000, False, (24, 18), 16)])
+def test_lightcut_within_twice_the_error_ratio(count, glossy, size, spp):
+    """The acceptance criterion: 99% of pixels within 2 x error_ratio of the
+    exact sum; cuts a small share of the lights."""
+    scene = many_lights_scene(count, *size, glossy=glossy)
+    cuts, exact = render_pair(scene, spp)
+    err = pixel_errors(cuts, exact)
+    assert len(err) > 0.9 * size[0] * size[1]
+    assert np.quantile(err, 0.99) <= 2 * 0.02
+    assert np.isfinite(cuts.combined).all()
+    share = cuts.stats.average_cut / count
+    assert share < {1000: 0.25, 10000: 0.03}[count] * (1.5 if glossy else 1.0)
+    # The Error Bound pass bounds the actual error everywhere.
+    la, lb = cuts.combined[..., :3] @ LUMINANCE, exact.combined[..., :3] @ LUMINANCE
+    assert (np.abs(la - lb) <= cuts.error_bound[..., 0] * la * 1.001 + 1e-6).all()
+
+
+def test_max_cut_and_floor():
+    scene = many_lights_scene(1000, 16, 12)
+    small = m.render(scene, m.RenderSettings(pixel_samples=2, cut=CutSettings(max_cut=8)))
+    assert small.stats.max_cut <= 8 and small.cut_size.max() <= 8
+    assert np.isfinite(small.combined).all()
+    # A floor above every pixel's brightness makes the criterion absolute:
+    # cuts shrink, and a zero floor refines dark pixels further.
+    high = m.render(scene, m.RenderSettings(pixel_samples=2, cut=CutSettings(floor=10.0)))
+    none = m.render(scene, m.RenderSettings(pixel_samples=2, cut=CutSettings(floor=0.0)))
+    base = m.render(scene, m.RenderSettings(pixel_samples=2))
+    assert high.stats.average_cut < base.stats.average_cut <= none.stats.average_cut
+
+
+def test_rounds_against_strict_heap():
+    """Round-based refinement against the strict max-heap order: similar
+    cuts (within 10% on average) and errors."""
+    scene = many_lights_scene(2000, 8, 6)
+    r = m.Renderer(scene, m.RenderSettings(method="LIGHTCUTS"))
+    rng = np.random.default_rng(0)
+    points = random_points(2000, glossy=False)
+    points.position[:, 2] = 0.0
+    points.normal[:] = points.geometric_normal[:] = [0, 0, 1]
+    which = rng.choice(len(points), 60, replace=False)
+    floor = np.full(len(points), 1e-5)
+    settings = CutSettings()
+    rounds = shade_lightcuts(points, floor, r.lights, r.tree, r.node_bounds, r.tracer, settings)
+    heap, sizes = heap_cuts(points, floor, r.lights, r.tree, r.node_bounds, r.tracer, settings,
+                            which)
+    ratio = rounds.cut_size[which].mean() / sizes.mean()
+    assert 0.95 < ratio < 1.1
+    lum_r, lum_h = rounds.radiance[which] @ LUMINANCE, heap @ LUMINANCE
+    assert np.abs(lum_r - lum_h).max() <= 0.05 * lum_h.max()
+
+
+def test_degenerate_lights_stay_finite():
+    """Coincident lights, zero-power lights and a light almost touching the
+    floor: finite, never above the exact sum by more than the error bound,
+    and the maximum cut holds."""
+    sc = floor_scene(0.5, width=12, height=12, ortho_scale=2.0)
+    for i in range(50):
+        sc.lights.append(m.Light(f"same{i}", "POINT", np.ones(3), 10.0, translate(0.3, 0.2, 1)))
+        sc.lights.append(m.Light(f"zero{i}", "POINT", np.ones(3), 0.0, translate(0, 0, 2)))
+    sc.lights.append(m.Light("touch", "POINT", np.ones(3), 5.0, translate(0, 0, 1e-4)))
+    cuts, exact = render_pair(sc, 4, max_cut=30)
+    assert np.isfinite(cuts.combined).all() and np.isfinite(cuts.error_bound).all()
+    assert cuts.stats.max_cut <= 30
+    la, lb = cuts.combined[..., :3] @ LUMINANCE, exact.combined[..., :3] @ LUMINANCE
+    assert (la <= lb + cuts.error_bound[..., 0] * la * 1.001 + 1e-6).all()
+    assert np.quantile(np.abs(la - lb) / lb, 0.99) <= 0.04
