@@ -56,7 +56,8 @@ class NodeBounds:
               node: np.ndarray):
         """Bounds over the node's lights for gather points at `position`
         (P, 3) against nodes (P,): G_ub (P,), the bound of G (1 / (d^2 +
-        falloff), times the emitter's cosine and spread for ORIENTED, 1 for
+        falloff) clamped as the lights clamp it, times the emitter's cosine and
+        spread for ORIENTED, 1 for
         DIRECTIONAL), and for each frame (P, 3, 3) of `axis_frames` the bound
         of max(0, cos(axis, w)) over the directions w to the lights."""
         t = self.tree
@@ -72,7 +73,8 @@ class NodeBounds:
         positional = ~directional
         if positional.any():
             gap = np.maximum(np.abs(rel) - half, 0.0)
-            d2 = np.einsum("pi,pi->p", gap, gap) + t.falloff_min[node]
+            d2 = np.maximum(np.einsum("pi,pi->p", gap, gap) + t.falloff_min[node],
+                            t.clamp_min[node])
             inv = np.where(d2 > 0, 1.0 / np.maximum(d2, 1e-300), _BIG)
             g = np.where(positional, np.minimum(inv, _BIG), 1.0)
         oriented = np.nonzero(kind == ORIENTED)[0]

@@ -18,6 +18,7 @@ from .geometry import Geometry
 from .materials import MaterialTable
 from .pixel_filter import PixelFilter
 from .sampling import stratified_square
+from .surface import surface_hits
 from .tracer import Tracer
 
 
@@ -95,32 +96,18 @@ def trace_eye_samples(camera: CameraModel, geometry: Geometry, materials: Materi
     backface = np.zeros(n, bool)
     if hit.any():
         th = tri[hit]
-        uh, vh = u[hit][:, None], v[hit][:, None]
-        w0 = 1.0 - uh - vh
-        p = o[hit] + d[hit] * t[hit][:, None]
-        cn = geometry.corner_normals[th].astype(np.float64)
-        ns = w0 * cn[:, 0] + uh * cn[:, 1] + vh * cn[:, 2]
-        ns /= np.maximum(np.linalg.norm(ns, axis=1, keepdims=True), 1e-30)
-        ng = geometry.geometric_normals[th]
-        # Two-sided shading, as Cycles: flip both normals towards the viewer.
-        back = np.einsum("ij,ij->i", ng, d[hit]) > 0
-        ng = np.where(back[:, None], -ng, ng)
-        ns = np.where(back[:, None], -ns, ns)
-        # Keep the shading normal in the visible hemisphere of the geometric one.
-        ns = np.where((np.einsum("ij,ij->i", ns, d[hit]) > 0)[:, None], ng, ns)
-        uvc = geometry.uvs[th].astype(np.float64)
-        uv = w0 * uvc[:, 0] + uh * uvc[:, 1] + vh * uvc[:, 2]
+        sh = surface_hits(geometry, o[hit], d[hit], th, t[hit], u[hit], v[hit])
+        p = sh.position
         position[hit] = p
-        normal[hit] = ns
-        gnormal[hit] = ng
-        lobes = materials.lobes(geometry.tri_material[th], uv,
-                                np.einsum("ij,ij->i", ns, -d[hit]))
+        normal[hit] = sh.normal
+        gnormal[hit] = sh.geometric_normal
+        lobes = materials.lobes(sh.material, sh.uv, np.einsum("ij,ij->i", sh.normal, -d[hit]))
         albedo[hit], f0[hit], white[hit], alpha[hit] = (lobes.diffuse, lobes.f0, lobes.white,
                                                         lobes.alpha)
         emission[hit] = materials.emitted(geometry.tri_material[th])
         depth[hit] = camera.depth(p)
         holdout[hit] = geometry.holdout_mask[th]
-        backface[hit] = back
+        backface[hit] = sh.back
     return EyeSamples(pixel=pixel, weight=np.asarray(weight, np.float64), hit=hit,
                       origin=o, direction=d, t=np.where(hit, t, np.inf), position=position,
                       normal=normal, geometric_normal=gnormal, albedo=albedo,

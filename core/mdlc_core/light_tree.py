@@ -41,7 +41,8 @@ class LightTree:
     lo, hi (N, 3) box; intensity (N, 3) summed RGB; lum (N,) its luminance;
     axis (N, 3), half (N,) emission cone (radians, pi = every direction);
     emit_max (N,) bound on the emission factor along the axis (1 without
-    spread); falloff_min (N,) m^2; kind (N,); left, right (N,) children or -1;
+    spread); falloff_min, clamp_min (N,) m^2, the smallest falloff offset and
+    d^2 clamp of its lights; kind (N,); left, right (N,) children or -1;
     rep (R, N) representative light points, one row per set; roots: one node
     per kind present.
     """
@@ -53,6 +54,7 @@ class LightTree:
     half: np.ndarray
     emit_max: np.ndarray
     falloff_min: np.ndarray
+    clamp_min: np.ndarray
     kind: np.ndarray
     left: np.ndarray
     right: np.ndarray
@@ -137,6 +139,8 @@ class _Builder:
                                      * lights.spread_norm, 1.0)
         self.falloff_min = np.zeros(capacity)
         self.falloff_min[:m] = np.where(directional, 0.0, lights.falloff_offset)
+        self.clamp_min = np.zeros(capacity)
+        self.clamp_min[:m] = np.where(directional, 0.0, lights.min_distance2)
         self.kind = np.zeros(capacity, np.int8)
         self.kind[:m] = lights.kind
         self.left = np.full(capacity, -1, np.int64)
@@ -157,6 +161,7 @@ class _Builder:
                                                      self.axis[b], self.half[b])
         self.emit_max[idx] = np.maximum(self.emit_max[a], self.emit_max[b])
         self.falloff_min[idx] = np.minimum(self.falloff_min[a], self.falloff_min[b])
+        self.clamp_min[idx] = np.minimum(self.clamp_min[a], self.clamp_min[b])
         self.kind[idx] = self.kind[a]
         self.left[idx], self.right[idx] = a, b
         share = self.lum[a] / np.maximum(self.lum[idx], 1e-300)
@@ -168,7 +173,7 @@ class _Builder:
         n = self.n
         return LightTree(self.lo[:n], self.hi[:n], self.intensity[:n], self.lum[:n],
                          self.axis[:n], self.half[:n], self.emit_max[:n], self.falloff_min[:n],
-                         self.kind[:n], self.left[:n], self.right[:n], self.rep[:, :n],
+                         self.clamp_min[:n], self.kind[:n], self.left[:n], self.right[:n], self.rep[:, :n],
                          np.array(roots, np.int64))
 
 

@@ -47,7 +47,8 @@ class LightPoints:
     falloff_offset (N,) m^2 added to d^2 (soft-falloff point lights);
     spot_cos_half, spot_smooth (N,) and spot_to_local (N, 3, 3), the light's
     inverse linear transform (spot cone in local -Z); spread_tan, spread_norm
-    (N,) (spread_tan = inf: Lambertian); source (N,) index of the Light.
+    (N,) (spread_tan = inf: Lambertian); source (N,) index of the Light;
+    min_distance2 (N,) m^2, the clamp of d^2 from below (VPLs, else 0).
     """
     kind: np.ndarray
     position: np.ndarray
@@ -60,6 +61,7 @@ class LightPoints:
     spread_tan: np.ndarray
     spread_norm: np.ndarray
     source: np.ndarray
+    min_distance2: np.ndarray
 
     def __len__(self) -> int:
         return len(self.kind)
@@ -70,13 +72,13 @@ class LightPoints:
             return LightPoints(np.zeros(0, np.int8), np.zeros((0, 3)), np.zeros((0, 3)),
                                np.zeros((0, 3)), np.zeros(0), np.zeros(0), np.zeros(0),
                                np.zeros((0, 3, 3)), np.zeros(0), np.zeros(0),
-                               np.zeros(0, np.int64))
+                               np.zeros(0, np.int64), np.zeros(0))
         return LightPoints(*(np.concatenate([getattr(p, f) for p in parts])
                              for f in LightPoints.__dataclass_fields__))
 
 
 def make_points(kind, position, normal, intensity, source, light_to_world=None,
-                falloff_offset=0.0, spot=None, spread=None) -> LightPoints:
+                falloff_offset=0.0, spot=None, spread=None, min_distance2=0.0) -> LightPoints:
     """LightPoints of one kind at `position` (N, 3); normal and intensity are
     per point or shared; spot = (cos_half, smooth) with light_to_world's
     linear part as the cone frame; spread = (tan_half, norm)."""
@@ -94,7 +96,7 @@ def make_points(kind, position, normal, intensity, source, light_to_world=None,
         falloff_offset=np.full(n, falloff_offset), spot_cos_half=np.full(n, cos_half),
         spot_smooth=np.full(n, smooth), spot_to_local=np.array(to_local, np.float64),
         spread_tan=np.full(n, tan_h), spread_norm=np.full(n, norm),
-        source=np.full(n, source, np.int64))
+        source=np.full(n, source, np.int64), min_distance2=np.full(n, float(min_distance2)))
 
 
 def _axis(m: np.ndarray, c: int) -> np.ndarray:

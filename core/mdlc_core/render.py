@@ -26,6 +26,7 @@ from .gather import EyeSamples, pixel_sample_positions, trace_eye_samples
 from .geometry import build_geometry
 from .emissive import emissive_light_points
 from .lights import LightPoints, LightSampling, discretise_lights
+from .vpl import VPLSettings, trace_vpls
 from .world import background, world_light_points
 from .materials import MaterialTable
 from .pixel_filter import PixelFilter
@@ -58,7 +59,8 @@ class Cancelled(Exception):
 class RenderSettings:
     """method: "LIGHTCUTS" (a cut through the light tree per gather point)
     or "EXACT" (every light point, the reference); cut: the lightcut's
-    error ratio, floor and size limit; tree_builder: "agglomerative" or
+    error ratio, floor and size limit; indirect: the VPLs that carry
+    indirect light (none by default); tree_builder: "agglomerative" or
     "morton"; pixel_samples: eye rays per pixel; filter_type/filter_width:
     Blender's pixel filter (width in pixels); region: (x0, y0, x1, y1) raster
     pixels to render (border), None for the full frame; pairs_per_band,
@@ -66,6 +68,7 @@ class RenderSettings:
     checks."""
     method: str = "LIGHTCUTS"
     cut: CutSettings = field(default_factory=CutSettings)
+    indirect: VPLSettings = field(default_factory=VPLSettings)
     tree_builder: str = "agglomerative"
     pixel_samples: int = 16
     filter_type: str = "BLACKMAN_HARRIS"
@@ -83,7 +86,8 @@ class RenderStats:
     height: int = 0
     triangles: int = 0
     dropped_triangles: int = 0
-    light_points: int = 0
+    light_points: int = 0  # including VPLs
+    vpls: int = 0
     gather_points: int = 0
     eye_rays: int = 0
     shadow_rays: int = 0
@@ -104,7 +108,9 @@ class RenderStats:
         total = sum(self.seconds.values())
         cut = (f"cut {self.average_cut:.1f} avg / {self.max_cut} max, " if self.cut_nodes else "")
         return (f"{self.width}x{self.height} px, {self.triangles:,} triangles, "
-                f"{self.light_points:,} light points, {self.gather_points:,} gather points, "
+                f"{self.light_points:,} light points"
+                f"{f' ({self.vpls:,} VPLs)' if self.vpls else ''}, "
+                f"{self.gather_points:,} gather points, "
                 f"{cut}{self.shadow_rays / 1e6:.2f} M shadow rays, {total:.2f} s")
 
 
@@ -142,6 +148,10 @@ class Renderer:
             emissive_light_points(self.geometry, self.materials, sampling.emission,
                                   sampling.seed),
             world_light_points(scene, sampling)])
+        vpls = trace_vpls(self.lights, self.geometry, self.materials, self.tracer,
+                          settings.indirect)
+        self.lights = LightPoints.concatenate([self.lights, vpls])
+        self.stats.vpls = len(vpls)
         self.stats.light_points = len(self.lights)
         self.filter = PixelFilter(settings.filter_type, settings.filter_width)
         t3 = time.perf_counter()

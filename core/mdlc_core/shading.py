@@ -4,7 +4,7 @@ M is a sum of lobes, each a scalar term times an RGB weight of the gather
 point (ShadingPoints.coefficient): the diffuse lobe max(0, n . w_i) with
 weight S_j albedo / pi and, for glossy points, the GGX terms s(1 - k) and
 s k with weights S_j F0 and S_j white (microfacet.py). G is
-1 / (d^2 + falloff_offset) for positional lights (times the emitter cosine
+1 / max(d^2 + falloff_offset, min_distance2) for positional lights (times the emitter cosine
 and spread for ORIENTED points, the spot mask for spots) and 1 for
 DIRECTIONAL ones. The visibility V is traced separately by the caller.
 
@@ -95,7 +95,8 @@ def pair_terms(position: np.ndarray, normal: np.ndarray, lights: LightPoints, li
     g = np.ones(d2.shape)  # G, without the receiver's cosine
     positional = ~directional
     if positional.any():
-        falloff = 1.0 / np.maximum(d2 + lights.falloff_offset[li], 1e-30)
+        falloff = 1.0 / np.maximum(np.maximum(d2 + lights.falloff_offset[li],
+                                              lights.min_distance2[li]), 1e-30)
         g *= np.where(positional, falloff, 1.0)
         dist = np.where(positional, dist, np.inf)
     else:

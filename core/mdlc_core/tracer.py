@@ -120,6 +120,7 @@ class Tracer:
             self.shadow = _EmbreeScene(vertices, triangles, ids[shadow_mask])
         self.shadow_rays = 0
         self.camera_rays = 0
+        self.light_rays = 0
 
     @staticmethod
     def _prepare(o, d, tmax):
@@ -135,6 +136,12 @@ class Tracer:
         hit point is (1 - u - v) v0 + u v1 + v v2."""
         self.camera_rays += len(origins)
         return self.camera.intersect(*self._prepare(origins, directions, tmax))
+
+    def intersect_light(self, origins, directions, tmax):
+        """Closest hit among shadow-casting triangles, for rays traced from
+        lights (VPL paths): what blocks light is also what reflects it."""
+        self.light_rays += len(origins)
+        return self.shadow.intersect(*self._prepare(origins, directions, tmax))
 
     def occluded(self, origins, directions, tmax):
         """True where a shadow-casting triangle lies within (0, tmax)."""

@@ -86,3 +86,46 @@ def many_lights_scene(count, width=32, height=24, glossy=False, seed=0, low=0.5)
     for i in range(count):
         sc.lights.append(m.Light(f"p{i}", "POINT", color[i], 1000.0 / count, translate(*pos[i])))
     return sc
+
+
+def icosphere(subdivisions=4, radius=1.0, name="sphere"):
+    """A triangulated sphere (outward geometric normals, smooth corner normals)."""
+    t = (1.0 + 5.0 ** 0.5) / 2.0
+    v = [(-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t), (0, -1, -t),
+         (0, 1, -t), (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1)]
+    f = [(0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11), (1, 5, 9), (5, 11, 4),
+         (11, 10, 2), (10, 7, 6), (7, 1, 8), (3, 9, 4), (3, 4, 2), (3, 2, 6), (3, 6, 8),
+         (3, 8, 9), (4, 9, 5), (2, 4, 11), (6, 2, 10), (8, 6, 7), (9, 8, 1)]
+    verts = [np.array(p, np.float64) / np.linalg.norm(p) for p in v]
+    faces = f
+    for _ in range(subdivisions):
+        cache, new = {}, []
+
+        def mid(a, b):
+            key = (min(a, b), max(a, b))
+            if key not in cache:
+                p = verts[a] + verts[b]
+                verts.append(p / np.linalg.norm(p))
+                cache[key] = len(verts) - 1
+            return cache[key]
+        for a, b, c in faces:
+            ab, bc, ca = mid(a, b), mid(b, c), mid(c, a)
+            new += [(a, ab, ca), (b, bc, ab), (c, ca, bc), (ab, bc, ca)]
+        faces = new
+    p = np.array(verts) * radius
+    tris = np.array(faces, np.int32)
+    n = (p / radius)[tris].astype(np.float32)
+    return m.Mesh(name, p.astype(np.float32), tris, n, np.zeros(len(tris), np.int32))
+
+
+def integrating_sphere(albedo=0.5, power=100.0, width=12, height=12):
+    """A camera and a point light at the centre of a closed diffuse sphere
+    of radius 1: every diffuse bounce spreads light uniformly over the
+    inside, so bounce k adds albedo^k times the direct irradiance."""
+    cam = m.Camera(matrix=np.eye(4), width=width, height=height, lens=30.0)
+    sc = m.Scene(camera=cam)
+    sc.meshes.append(icosphere(4))
+    sc.instances.append(m.Instance(0, np.eye(4), np.array([0])))
+    sc.materials.append(m.Material("wall", np.full(3, albedo, np.float32)))
+    sc.lights.append(m.Light("p", "POINT", np.ones(3), power, translate(0.0, 0.0, 0.0)))
+    return sc

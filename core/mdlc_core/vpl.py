@@ -1,0 +1,163 @@
+"""Indirect light as virtual point lights (instant radiosity, Keller 1997).
+
+`paths` light paths start on the light points, chosen in proportion to
+their power (luminance), and bounce diffusely through the scene; every
+surface a path hits gets a VPL, an ORIENTED light point on the lit side of
+the surface carrying the path's flux Phi times the diffuse albedo over pi
+(a Lambertian reflector of flux Phi rho has radiant intensity
+Phi rho cos / pi). Paths continue in cosine-weighted directions up to
+`bounces` hits, with Russian roulette on the albedo after the first.
+Gather points shade VPLs like any light, so VPLs at hit k carry light that
+has bounced k times off diffuse surfaces: Cycles' diffuse bounces = k.
+
+Emission per light kind: OMNI points uniformly over the sphere (weighted
+by the spot mask), ORIENTED points cosine-weighted about their normal
+(weighted by the spread), DIRECTIONAL points as parallel rays through a
+disk covering the scene.
+
+The singularity: a VPL lights a point at distance d with 1 / d^2, which
+spikes near the VPL (bright splotches near corners). VPLs clamp d^2 from
+below at (clamp x the scene's bounding-box half-diagonal)^2, a bias that
+removes some light near corners; it is what `clamp` trades, measured in
+docs/indirect.md. Glossy inter-reflection (caustics) is not carried.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .geometry import Geometry
+from .lights import DIRECTIONAL, NO_SPOT, OMNI, ORIENTED, LightPoints, make_points
+from .materials import MaterialTable
+from .sampling import rng
+from .shading import spot_attenuation, spread_attenuation
+from .surface import surface_hits
+from .tracer import Tracer, offset_origins, surface_steps
+
+VPL_SOURCE = -3  # LightPoints.source of virtual point lights
+_LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
+
+
+@dataclass
+class VPLSettings:
+    """paths: light paths traced (0 = no indirect light); bounces: most
+    surface hits per path (Cycles' diffuse bounces); clamp: the smallest
+    distance a VPL lights at, as a fraction of the scene's half-diagonal."""
+    paths: int = 0
+    bounces: int = 4
+    clamp: float = 0.05
+    seed: int = 0
+
+
+def _frame_directions(normal: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """Rotate local directions (z up) into frames about unit normals (both (N, 3))."""
+    helper = np.where((np.abs(normal[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
+    t1 = np.cross(normal, helper)
+    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+    t2 = np.cross(normal, t1)
+    return local[:, :1] * t1 + local[:, 1:2] * t2 + local[:, 2:] * normal
+
+
+def _cosine_hemisphere(u: np.ndarray) -> np.ndarray:
+    r = np.sqrt(u[:, 0])
+    phi = 2.0 * np.pi * u[:, 1]
+    return np.stack([r * np.cos(phi), r * np.sin(phi), np.sqrt(np.maximum(0.0, 1.0 - u[:, 0]))], 1)
+
+
+def _uniform_sphere(u: np.ndarray) -> np.ndarray:
+    z = 1.0 - 2.0 * u[:, 0]
+    r = np.sqrt(np.maximum(0.0, 1.0 - z * z))
+    phi = 2.0 * np.pi * u[:, 1]
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], 1)
+
+
+def light_power(lights: LightPoints, scene_radius: float) -> np.ndarray:
+    """Emitted flux (N, 3) of each light point, W, before spot masks and
+    spreads (which weight the sampled directions): 4 pi I for OMNI, pi I for
+    ORIENTED, E pi R^2 through the scene's bounding disk for DIRECTIONAL."""
+    scale = np.select([lights.kind == OMNI, lights.kind == ORIENTED],
+                      [4.0 * np.pi, np.pi], np.pi * scene_radius ** 2)
+    return lights.intensity * scale[:, None]
+
+
+def emit_rays(lights: LightPoints, count: int, centre: np.ndarray, radius: float, gen):
+    """`count` rays leaving the lights: (origins, directions, flux (count, 3)),
+    each ray's flux estimate divided by count (their sum estimates the
+    lights' total emitted flux)."""
+    power = light_power(lights, radius)
+    lum = np.maximum(power @ _LUMINANCE, 0.0)
+    cdf = np.cumsum(lum)
+    pick = (np.arange(count) + gen.random(count)) / count * cdf[-1]
+    li = np.minimum(np.searchsorted(cdf, pick, side="right"), len(lights) - 1)
+    flux = power[li] * (cdf[-1] / (count * np.maximum(lum[li], 1e-300)))[:, None]
+    u = gen.random((count, 2))
+    kind = lights.kind[li]
+    origin = lights.position[li].copy()
+    direction = _uniform_sphere(u)
+    oriented = kind == ORIENTED
+    if oriented.any():
+        n = lights.normal[li[oriented]]
+        direction[oriented] = _frame_directions(n, _cosine_hemisphere(u[oriented]))
+        tan_h = lights.spread_tan[li[oriented]]
+        if np.isfinite(tan_h).any():
+            cos_e = np.einsum("ij,ij->i", direction[oriented], n)
+            flux[oriented] *= spread_attenuation(cos_e, tan_h,
+                                                 lights.spread_norm[li[oriented]])[:, None]
+    spot = (kind == OMNI) & (lights.spot_cos_half[li] > NO_SPOT)
+    if spot.any():
+        local = np.einsum("nij,nj->ni", lights.spot_to_local[li[spot]], direction[spot])
+        flux[spot] *= spot_attenuation(local, lights.spot_cos_half[li[spot]],
+                                       lights.spot_smooth[li[spot]])[:, None]
+    sun = kind == DIRECTIONAL
+    if sun.any():
+        towards = lights.position[li[sun]]
+        r = np.sqrt(u[sun, 0]) * radius
+        phi = 2.0 * np.pi * u[sun, 1]
+        disk = np.stack([r * np.cos(phi), r * np.sin(phi), np.full(len(r), 2.0 * radius)], 1)
+        origin[sun] = centre + _frame_directions(towards, disk)
+        direction[sun] = -towards
+    return origin, direction, flux
+
+
+def trace_vpls(lights: LightPoints, geometry: Geometry, materials: MaterialTable,
+               tracer: Tracer, settings: VPLSettings) -> LightPoints:
+    """VPLs for the scene's light points (none when paths or bounces is 0)."""
+    if settings.paths <= 0 or settings.bounces <= 0 or len(lights) == 0 \
+            or len(geometry.triangles) == 0:
+        return LightPoints.concatenate([])
+    lo, hi = geometry.vertices.min(axis=0), geometry.vertices.max(axis=0)
+    centre = 0.5 * (lo + hi).astype(np.float64)
+    radius = max(0.5 * float(np.linalg.norm(hi - lo)), 1e-6)
+    clamp2 = (settings.clamp * radius) ** 2
+    gen = rng(settings.seed + 1013)
+    origin, direction, flux = emit_rays(lights, settings.paths, centre, radius, gen)
+    out = []
+    for bounce in range(settings.bounces):
+        tri, t, u, v = tracer.intersect_light(origin, direction, np.full(len(origin), np.inf))
+        hit = tri >= 0
+        if not hit.any():
+            break
+        origin, direction, flux = origin[hit], direction[hit], flux[hit]
+        sh = surface_hits(geometry, origin, direction, tri[hit], t[hit], u[hit], v[hit])
+        cos_in = np.einsum("ij,ij->i", sh.normal, -direction)
+        albedo = materials.lobes(sh.material, sh.uv, np.clip(cos_in, 0.0, 1.0)).diffuse
+        steps = surface_steps(sh.position, sh.geometric_normal)
+        intensity = flux * albedo / np.pi
+        keep = intensity @ _LUMINANCE > 0
+        out.append(make_points(ORIENTED, (sh.position + steps)[keep], sh.normal[keep],
+                               intensity[keep], VPL_SOURCE, min_distance2=clamp2))
+        if bounce + 1 == settings.bounces:
+            break
+        # Continue diffusely; Russian roulette on the albedo.
+        survive = np.clip(albedo.max(axis=1), 0.0, 1.0)
+        alive = gen.random(len(survive)) < survive
+        alive &= survive > 0
+        if not alive.any():
+            break
+        n = sh.normal[alive]
+        direction = _frame_directions(n, _cosine_hemisphere(gen.random((int(alive.sum()), 2))))
+        origin = offset_origins(sh.position[alive], sh.geometric_normal[alive], direction,
+                                steps[alive])
+        flux = flux[alive] * albedo[alive] / survive[alive, None]
+    return LightPoints.concatenate(out)
