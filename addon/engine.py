@@ -6,6 +6,7 @@ import bpy
 import mdlc_core
 from mdlc_core.lightcuts import CutSettings
 from mdlc_core.lights import LightSampling
+from mdlc_core.vpl import VPLSettings
 
 from . import passes
 from .export import ExportError, export_scene
@@ -30,6 +31,8 @@ def render_settings(scene, region) -> mdlc_core.RenderSettings:
     return mdlc_core.RenderSettings(
         method=s.method,
         cut=CutSettings(error_ratio=s.error_ratio, floor=s.error_floor, max_cut=s.max_cut),
+        indirect=VPLSettings(paths=s.indirect_paths, bounces=s.indirect_bounces,
+                             clamp=s.indirect_clamp, seed=s.seed),
         pixel_samples=s.pixel_samples, filter_type=kind,
         filter_width=width, region=region, seed=s.seed,
         lights=LightSampling(area=s.area_light_samples, sphere=s.sphere_light_samples,

@@ -40,6 +40,18 @@ class MDLCSceneSettings(bpy.types.PropertyGroup):
     world_samples: IntProperty(
         name="World Directions", default=64, min=1, soft_max=4096,
         description="Directional light points a uniform world background becomes")
+    indirect_paths: IntProperty(
+        name="Indirect Paths", default=2000, min=0, soft_max=100000,
+        description="Light paths traced from the lights; every surface they hit becomes a "
+                    "virtual point light carrying indirect light (0: direct light only)")
+    indirect_bounces: IntProperty(
+        name="Indirect Bounces", default=4, min=1, max=64,
+        description="Most diffuse bounces of indirect light (as Cycles' Diffuse bounces)")
+    indirect_clamp: FloatProperty(
+        name="Indirect Clamp", default=0.05, min=0.0, max=1.0, precision=3,
+        description="Distance under which a virtual point light stops brightening, as a "
+                    "fraction of the scene's half-diagonal: larger removes bright blotches "
+                    "near corners and darkens them slightly")
     seed: IntProperty(name="Seed", default=0, min=0,
                       description="Seed of the sample patterns")
 

@@ -36,6 +36,12 @@ class MDLC_PT_sampling(bpy.types.Panel):
         col.prop(s, "sun_samples", text="Sun")
         col.prop(s, "emission_samples", text="Emission")
         col.prop(s, "world_samples", text="World")
+        col = layout.column(heading="Indirect")
+        col.prop(s, "indirect_paths", text="Paths")
+        sub = col.column()
+        sub.active = s.indirect_paths > 0
+        sub.prop(s, "indirect_bounces", text="Bounces")
+        sub.prop(s, "indirect_clamp", text="Clamp")
         layout.prop(s, "seed")
         cycles = getattr(context.scene, "cycles", None)
         if cycles is not None and hasattr(cycles, "pixel_filter_type"):

@@ -99,16 +99,20 @@ def render_to_passes(scene) -> dict:
 
 
 def render_mdlc(scene, pixel_samples=16, **settings) -> dict:
+    """Render with MDLC; direct light only (as render_cycles) unless
+    indirect_paths is given."""
     scene.render.engine = "MDLC"
     scene.mdlc.pixel_samples = pixel_samples
+    scene.mdlc.indirect_paths = 0
     for k, v in settings.items():
         setattr(scene.mdlc, k, v)
     return render_to_passes(scene)
 
 
-def render_cycles(scene, samples=256, seed=0) -> dict:
-    """Cycles on the CPU, direct light only, fixed seed, no denoising or
-    adaptive sampling, same pixel filter as the scene."""
+def render_cycles(scene, samples=256, seed=0, bounces=0) -> dict:
+    """Cycles on the CPU, fixed seed, no denoising or adaptive sampling, same
+    pixel filter as the scene; `bounces` diffuse (and glossy) bounces without
+    caustics, what MDLC's VPLs carry (0: direct light only)."""
     scene.render.engine = "CYCLES"
     c = scene.cycles
     c.device = "CPU"
@@ -116,7 +120,10 @@ def render_cycles(scene, samples=256, seed=0) -> dict:
     c.use_adaptive_sampling = False
     c.use_denoising = False
     c.seed = seed
-    c.max_bounces = 0
+    c.max_bounces = bounces
+    c.diffuse_bounces = c.glossy_bounces = bounces
+    c.transmission_bounces = c.volume_bounces = c.transparent_max_bounces = 0
+    c.caustics_reflective = c.caustics_refractive = False
     c.sample_clamp_direct = 0.0
     c.sample_clamp_indirect = 0.0
     c.use_light_tree = True

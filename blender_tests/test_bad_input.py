@@ -93,7 +93,8 @@ def test_missing_image_texture_is_magenta(scene):
     p = render(scene)
     assert "could not be loaded" in messages()
     col = p["DiffCol"][27, 48]
-    assert np.allclose(col, [1, 0, 1], atol=1e-4)
+    # Magenta, dimmed only by what Principled's specular layer reflects.
+    assert col[1] == 0 and col[0] == pytest.approx(col[2]) and 0.9 < col[0] <= 1.0
 
 
 @pytest.mark.parametrize("res", [(1, 1), (8000, 1)])

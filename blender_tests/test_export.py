@@ -61,8 +61,9 @@ def test_vertex_instances_keep_each_objects_material(scene):
 
 
 def _cube_pixels(p):
-    """Pixels of the cube (its diffuse colour is the default 0.8 grey)."""
-    return np.abs(p["DiffCol"] - 0.8).max(axis=-1) < 1e-4
+    """Pixels of the cube: its default Principled grey 0.8 is above 0.7 in
+    DiffCol even after its specular layer's share; the floor is 0.5."""
+    return p["DiffCol"].min(axis=-1) > 0.7
 
 
 def test_camera_invisible_object_still_casts_shadows(scene):

@@ -17,6 +17,7 @@ def top_down_plane(scene, color=(0.2, 0.5, 0.7)):
     mat.use_nodes = True
     bsdf = mat.node_tree.nodes["Principled BSDF"]
     bsdf.inputs["Base Color"].default_value = (*color, 1)
+    bsdf.inputs["Specular IOR Level"].default_value = 0.0  # Lambertian: closed forms hold
     plane.data.materials.append(mat)
     cam = scene.camera
     cam.location, cam.rotation_euler = (0, 0, 10), (0, 0, 0)
