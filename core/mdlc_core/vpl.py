@@ -10,8 +10,8 @@ Phi rho cos / pi). Paths continue in cosine-weighted directions up to
 Gather points shade VPLs like any light, so VPLs at hit k carry light that
 has bounced k times off diffuse surfaces: Cycles' diffuse bounces = k.
 
-Emission per light kind: OMNI points uniformly over the sphere (weighted
-by the spot mask), ORIENTED points cosine-weighted about their normal
+Emission per light kind: OMNI points uniformly over the sphere, or over a
+spot's cone (weighted by the spot mask), ORIENTED points cosine-weighted about their normal
 (weighted by the spread), DIRECTIONAL points as parallel rays through a
 disk covering the scene.
 
@@ -72,12 +72,33 @@ def _uniform_sphere(u: np.ndarray) -> np.ndarray:
     return np.stack([r * np.cos(phi), r * np.sin(phi), z], 1)
 
 
-def light_power(lights: LightPoints, scene_radius: float) -> np.ndarray:
-    """Emitted flux (N, 3) of each light point, W, before spot masks and
-    spreads (which weight the sampled directions): 4 pi I for OMNI, pi I for
-    ORIENTED, E pi R^2 through the scene's bounding disk for DIRECTIONAL."""
+def _spot_cones(lights: LightPoints):
+    """(axis (N, 3), cos of the half-angle (N,)) of the cone each light point
+    emits into: a spot's cone when its transform keeps angles (uniform
+    scale), else the whole sphere (cos = -1)."""
+    n = len(lights)
+    axis = np.tile([0.0, 0.0, 1.0], (n, 1))
+    cos = np.full(n, -1.0)
+    spot = np.nonzero((lights.kind == OMNI) & (lights.spot_cos_half > NO_SPOT))[0]
+    if len(spot):
+        to_world = np.linalg.inv(lights.spot_to_local[spot])
+        gram = np.einsum("nki,nkj->nij", to_world, to_world)
+        scale = np.trace(gram, axis1=1, axis2=2) / 3.0
+        conformal = np.abs(gram - scale[:, None, None] * np.eye(3)).max(axis=(1, 2)) \
+            <= 1e-6 * scale
+        a = -to_world[:, :, 2]
+        axis[spot] = a / np.linalg.norm(a, axis=1, keepdims=True)
+        cos[spot] = np.where(conformal, lights.spot_cos_half[spot], -1.0)
+    return axis, cos
+
+
+def light_power(lights: LightPoints, scene_radius: float, cone_cos: np.ndarray) -> np.ndarray:
+    """Flux (N, 3) each light point emits, W, before spot masks and spreads
+    (which weight the sampled directions): I times the solid angle of its
+    cone for OMNI (4 pi without a spot), pi I for ORIENTED, E pi R^2 through
+    the scene's bounding disk for DIRECTIONAL."""
     scale = np.select([lights.kind == OMNI, lights.kind == ORIENTED],
-                      [4.0 * np.pi, np.pi], np.pi * scene_radius ** 2)
+                      [2.0 * np.pi * (1.0 - cone_cos), np.pi], np.pi * scene_radius ** 2)
     return lights.intensity * scale[:, None]
 
 
@@ -85,7 +106,8 @@ def emit_rays(lights: LightPoints, count: int, centre: np.ndarray, radius: float
     """`count` rays leaving the lights: (origins, directions, flux (count, 3)),
     each ray's flux estimate divided by count (their sum estimates the
     lights' total emitted flux)."""
-    power = light_power(lights, radius)
+    cone_axis, cone_cos = _spot_cones(lights)
+    power = light_power(lights, radius, cone_cos)
     lum = np.maximum(power @ _LUMINANCE, 0.0)
     cdf = np.cumsum(lum)
     pick = (np.arange(count) + gen.random(count)) / count * cdf[-1]
@@ -106,6 +128,13 @@ def emit_rays(lights: LightPoints, count: int, centre: np.ndarray, radius: float
                                                  lights.spread_norm[li[oriented]])[:, None]
     spot = (kind == OMNI) & (lights.spot_cos_half[li] > NO_SPOT)
     if spot.any():
+        # Uniform directions in the spot's cone (its solid angle is in `power`).
+        c = cone_cos[li[spot]]
+        z = 1.0 - u[spot, 0] * (1.0 - c)
+        r = np.sqrt(np.maximum(0.0, 1.0 - z * z))
+        phi = 2.0 * np.pi * u[spot, 1]
+        local = np.stack([r * np.cos(phi), r * np.sin(phi), z], 1)
+        direction[spot] = _frame_directions(cone_axis[li[spot]], local)
         local = np.einsum("nij,nj->ni", lights.spot_to_local[li[spot]], direction[spot])
         flux[spot] *= spot_attenuation(local, lights.spot_cos_half[li[spot]],
                                        lights.spot_smooth[li[spot]])[:, None]

@@ -47,3 +47,21 @@ def test_vpls_in_an_open_scene():
     assert 0 < stats.vpls <= 4000
     assert exact > direct * 1.01
     assert cuts == pytest.approx(exact, rel=0.02)
+
+
+def test_spot_light_flux_in_the_sphere():
+    """A spot in the integrating sphere, aimed away from the camera: the
+    camera sees only indirect light, albedo^k Phi / A per bounce, with the
+    spot's flux Phi = P / (4 pi) x 2 pi (1 - cos half) (Cycles' spot does
+    not renormalise its intensity to the cone)."""
+    albedo, power, half = 0.5, 100.0, 0.4
+    scene = integrating_sphere(albedo, power)
+    aim = np.eye(4)
+    aim[:3, :3] = [[1, 0, 0], [0, -1, 0], [0, 0, -1]]  # the spot looks along +Z
+    scene.lights[0] = m.Light("s", "SPOT", np.ones(3), power, aim, spot_size=2 * half,
+                              spot_blend=0.0)
+    total, stats = mean_radiance(scene, "EXACT", paths=4000, bounces=2, clamp=0.02)
+    flux = power / (4 * np.pi) * 2 * np.pi * (1 - np.cos(half))
+    expect = albedo / np.pi * flux / (4 * np.pi) * (albedo + albedo ** 2)
+    assert total == pytest.approx(expect, rel=0.01)
+    assert stats.vpls > 4000  # every path starts inside the cone

@@ -1,0 +1,151 @@
+"""Speed against accuracy: MDLC (error ratio and VPL sweeps) and Cycles
+(sample sweep) against a converged Cycles reference, on two scenes:
+
+  many lights   a floor, boxes and monkeys under 2,000 coloured point lights
+  environment   the default cube, a monkey and a floor lit by forest.exr
+
+Both engines render diffuse Principled materials with 2 diffuse bounces and
+no caustics (what MDLC's VPLs carry); Cycles on the CPU, no denoising or
+adaptive sampling. Error: mean absolute relative error over pixels above
+1% of the mean (blender_tests/harness.relative_error). Time: wall seconds
+of bpy.ops.render.render, export included, all in this run on this machine.
+
+Writes docs/speed_accuracy.md (tables) and docs/images/speed_accuracy_*.png
+(error against time, log-log).
+
+    tools/speed_accuracy.sh [--quick]
+"""
+import argparse
+import os
+import sys
+import time
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path[:0] = [os.path.join(REPO, "blender_tests"), os.path.join(REPO, "core")]
+
+import numpy as np  # noqa: E402
+
+import bpy  # noqa: E402
+import harness  # noqa: E402
+
+BOUNCES = 2
+
+
+def many_lights(res, count=2000, seed=3):
+    scene = harness.factory_scene(res)
+    bpy.data.objects.remove(bpy.data.objects["Light"])
+    bpy.ops.mesh.primitive_plane_add(size=30, location=(0, 0, -1))
+    bpy.context.object.data.materials.append(harness.diffuse_material("Floor", (0.6, 0.6, 0.6)))
+    bpy.ops.mesh.primitive_monkey_add(location=(2.5, 0.5, 0.0))
+    bpy.ops.mesh.primitive_cube_add(size=1.0, location=(-2.5, 1.0, -0.5))
+    rng = np.random.default_rng(seed)
+    for i in range(count):
+        data = bpy.data.lights.new(f"L{i}", "POINT")
+        data.energy = 3000.0 / count
+        data.color = rng.uniform(0.2, 1.0, 3)
+        data.shadow_soft_size = 0.0
+        ob = bpy.data.objects.new(f"L{i}", data)
+        ob.location = (*rng.uniform(-8, 8, 2), rng.uniform(0.5, 4.0))
+        scene.collection.objects.link(ob)
+    harness.replace_with_principled()
+    harness.diffuse_materials()
+    return scene
+
+
+def environment(res):
+    scene = harness.factory_scene(res)
+    harness.use_environment_map(scene, "forest.exr", strength=1.5)
+    bpy.ops.mesh.primitive_plane_add(size=30, location=(0, 0, -1))
+    bpy.context.object.data.materials.append(harness.diffuse_material("Floor", (0.6, 0.6, 0.6)))
+    bpy.ops.mesh.primitive_monkey_add(location=(2.5, 0.5, 0.0))
+    harness.replace_with_principled()
+    harness.diffuse_materials()
+    return scene
+
+
+def timed(fn):
+    t0 = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - t0
+
+
+def sweep(name, build, res, quick):
+    scene = build(res)
+    ref_spp = 256 if quick else 4096
+    ref, t_ref = timed(lambda: harness.render_cycles(scene, ref_spp, seed=7, bounces=BOUNCES))
+    ref = ref["Combined"]
+    rows = []
+    for spp in ((4, 16, 64) if quick else (4, 16, 64, 256, 1024)):
+        img, t = timed(lambda: harness.render_cycles(scene, spp, seed=0, bounces=BOUNCES))
+        rows.append(("Cycles", f"{spp} spp", t, harness.relative_error(img["Combined"], ref)))
+    mdlc = dict(pixel_samples=16, indirect_bounces=BOUNCES, method="LIGHTCUTS")
+    for ratio in ((0.1, 0.02) if quick else (0.1, 0.05, 0.02, 0.01, 0.005)):
+        img, t = timed(lambda: harness.render_mdlc(scene, error_ratio=ratio,
+                                                   indirect_paths=4000, **mdlc))
+        rows.append(("MDLC error ratio", f"{ratio} (4000 paths)", t,
+                     harness.relative_error(img["Combined"], ref)))
+    for paths in ((500, 2000) if quick else (500, 2000, 8000, 32000)):
+        img, t = timed(lambda: harness.render_mdlc(scene, error_ratio=0.02,
+                                                   indirect_paths=paths, **mdlc))
+        rows.append(("MDLC VPL paths", f"{paths} (ratio 0.02)", t,
+                     harness.relative_error(img["Combined"], ref)))
+    return dict(name=name, rows=rows, ref=(ref_spp, t_ref))
+
+
+def plot(result, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6, 4), dpi=110)
+    for series, marker in (("Cycles", "o-"), ("MDLC error ratio", "s-"), ("MDLC VPL paths", "^-")):
+        pts = [(t, e, label) for s, label, t, e in result["rows"] if s == series]
+        if not pts:
+            continue
+        ax.plot([p[0] for p in pts], [100 * p[1] for p in pts], marker, label=series)
+        for t, e, label in pts:
+            ax.annotate(label.split(" (")[0], (t, 100 * e), fontsize=7,
+                        textcoords="offset points", xytext=(4, 3))
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("render time, s (wall, this machine)")
+    ax.set_ylabel("mean relative error vs converged Cycles, %")
+    ax.set_title(result["name"])
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="lower resolution and fewer points")
+    args = ap.parse_args(argv)
+    res = (64, 36) if args.quick else (128, 72)
+    results = [sweep("many lights (2,000 point lights)", many_lights, res, args.quick),
+               sweep("environment (forest.exr)", environment, res, args.quick)]
+    images = os.path.join(REPO, "docs", "images")
+    os.makedirs(images, exist_ok=True)
+    lines = ["# Speed against accuracy", "",
+             f"Written by `tools/speed_accuracy.sh{' --quick' if args.quick else ''}` on "
+             f"{time.strftime('%Y-%m-%d', time.gmtime())}, {os.cpu_count()} cores, "
+             f"{res[0]}x{res[1]} pixels. Both engines: diffuse materials, {BOUNCES} diffuse "
+             "bounces, no caustics; MDLC 16 pixel samples. Error: mean absolute relative "
+             "error against Cycles at the reference sample count (another seed); time: wall "
+             "seconds of the whole render, export included.", ""]
+    for i, r in enumerate(results):
+        png = f"speed_accuracy_{i}.png"
+        plot(r, os.path.join(images, png))
+        lines += [f"## {r['name']}", "",
+                  f"Reference: Cycles {r['ref'][0]} spp, {r['ref'][1]:.1f} s.", "",
+                  f"![error against time](images/{png})", "",
+                  "| engine | setting | time s | error |", "|---|---|---|---|"]
+        lines += [f"| {s} | {label} | {t:.2f} | {100 * e:.2f}% |" for s, label, t, e in r["rows"]]
+        lines.append("")
+    with open(os.path.join(REPO, "docs", "speed_accuracy.md"), "w") as f:
+        f.write("\n".join(lines))
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
