@@ -220,3 +220,45 @@ def use_environment_map(scene, name="forest.exr", strength=1.0):
     tree.links.new(env.outputs["Color"], background.inputs["Color"])
     if "Light" in bpy.data.objects:
         bpy.data.objects["Light"].data.energy = 0.0
+
+
+def open_cornell_usd(resolution=(64, 64)):
+    """The measured Cornell box (../shared/scenes/usd/cornell-box.usda): its
+    camera, an emissive quad light; materials made diffuse."""
+    ensure_addon()
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.wm.usd_import(filepath=os.path.join(SHARED_SCENES, "usd", "cornell-box.usda"))
+    scene = bpy.context.scene
+    scene.camera = next(o for o in bpy.data.objects if o.type == "CAMERA")
+    _cornell_common(scene, resolution)
+    return scene
+
+
+def open_cornell_obj(resolution=(64, 64)):
+    """McGuire's CornellBox-Original.obj (no camera: one is placed in front
+    of the open side, looking in), its emissive light `Ke 17 12 4`."""
+    ensure_addon()
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.wm.obj_import(filepath=os.path.join(SHARED_SCENES, "obj", "cornellbox",
+                                                "CornellBox-Original.obj"))
+    scene = bpy.context.scene
+    meshes = [o for o in bpy.data.objects if o.type == "MESH"]
+    corners = np.array([o.matrix_world @ v.co for o in meshes for v in o.data.vertices])
+    lo, hi = corners.min(axis=0), corners.max(axis=0)
+    centre = 0.5 * (lo + hi)
+    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    scene.collection.objects.link(cam)
+    cam.data.lens = 35.0
+    # Blender's OBJ import turns the file's +Y up into +Z; the box opens towards -Y.
+    cam.location = (centre[0], lo[1] - 1.9 * (hi[2] - lo[2]), centre[2])
+    cam.rotation_euler = (np.pi / 2, 0.0, 0.0)
+    scene.camera = cam
+    _cornell_common(scene, resolution)
+    return scene
+
+
+def _cornell_common(scene, resolution):
+    scene.render.resolution_x, scene.render.resolution_y = resolution
+    scene.render.resolution_percentage = 100
+    set_black_world(scene)
+    diffuse_materials()

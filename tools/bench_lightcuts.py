@@ -140,7 +140,7 @@ def main(argv=None):
     side_by_side("points", many_lights_scene(1000, 32, 24), 16)
     side_by_side("points", many_lights_scene(10000, 32, 24), 4 if q else 16)
     if not q:
-        side_by_side("points", many_lights_scene(100000, 24, 18), 4)
+        side_by_side("points", many_lights_scene(100000, 16, 12), 16)
     side_by_side("glossy", many_lights_scene(10000, 24, 18, glossy=True), 4 if q else 16)
     side_by_side("points + VPLs", many_lights_scene(1000, 24, 18), 4 if q else 16,
                  VPLSettings(paths=4000, bounces=3))
