@@ -41,7 +41,7 @@ class MDLCSceneSettings(bpy.types.PropertyGroup):
         name="World Directions", default=64, min=1, soft_max=4096,
         description="Directional light points a uniform world background becomes")
     indirect_paths: IntProperty(
-        name="Indirect Paths", default=2000, min=0, soft_max=100000,
+        name="Indirect Paths", default=10000, min=0, soft_max=100000,
         description="Light paths traced from the lights; every surface they hit becomes a "
                     "virtual point light carrying indirect light (0: direct light only)")
     indirect_bounces: IntProperty(

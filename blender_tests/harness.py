@@ -131,12 +131,22 @@ def render_cycles(scene, samples=256, seed=0, bounces=0) -> dict:
     return render_to_passes(scene)
 
 
-def relative_error(ours: np.ndarray, ref: np.ndarray, floor: float = 0.01) -> float:
+def relative_error(ours: np.ndarray, ref: np.ndarray, floor: float = 0.01,
+                   edge_contrast: float | None = None) -> float:
     """Mean absolute relative error of RGB over pixels whose reference
-    radiance (mean of RGB) is above `floor` x the image mean."""
+    radiance (mean of RGB) is above `floor` x the image mean; with
+    edge_contrast, only over pixels whose 3x3 neighbourhood in the reference
+    spans less than that ratio (brightest / darkest): away from silhouettes
+    against black and from the edges of light sources, which need far more
+    pixel samples than the rest of the image to converge in either engine."""
     a = ours[..., :3].astype(np.float64).mean(axis=-1)
     b = ref[..., :3].astype(np.float64).mean(axis=-1)
     mask = b > floor * b.mean()
+    if edge_contrast is not None:
+        pad = np.pad(b, 1, mode="edge")
+        windows = np.lib.stride_tricks.sliding_window_view(pad, (3, 3))
+        contrast = windows.max(axis=(-1, -2)) / np.maximum(windows.min(axis=(-1, -2)), 1e-12)
+        mask &= contrast < edge_contrast
     if not mask.any():
         raise ValueError("reference image is black")
     return float(np.mean(np.abs(a[mask] - b[mask]) / b[mask]))
@@ -250,7 +260,7 @@ def open_cornell_obj(resolution=(64, 64)):
     scene.collection.objects.link(cam)
     cam.data.lens = 35.0
     # Blender's OBJ import turns the file's +Y up into +Z; the box opens towards -Y.
-    cam.location = (centre[0], lo[1] - 1.9 * (hi[2] - lo[2]), centre[2])
+    cam.location = (centre[0], lo[1] - 1.45 * (hi[2] - lo[2]), centre[2])
     cam.rotation_euler = (np.pi / 2, 0.0, 0.0)
     scene.camera = cam
     _cornell_common(scene, resolution)

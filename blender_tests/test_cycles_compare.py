@@ -168,3 +168,30 @@ def test_principled_specular(scene):
     # Fresnel are not modelled.
     assert cube.sum() > 300 and diffcol < 0.02
     assert err < 0.05
+
+
+# scene: (loader, Cycles samples; the OBJ box fills less of the frame and
+# converges slower in Cycles)
+CORNELL = {"usd": (harness.open_cornell_usd, 4096), "obj": (harness.open_cornell_obj, 16384)}
+
+
+@pytest.mark.skipif(not os.path.isdir(SHARED), reason="../shared/scenes not present")
+@pytest.mark.parametrize("name", sorted(CORNELL))
+def test_cornell_box_with_indirect_light(name):
+    """The two Cornell boxes with 4 diffuse bounces (Cycles without
+    caustics), at 32x32: see
+    docs/validation.md; away from strong edges (the lamp's outline and the
+    box against black, which need >= 1024 pixel samples in either engine)."""
+    load, cycles_spp = CORNELL[name]
+    scene = load((32, 32))
+    ours = harness.render_mdlc(scene, pixel_samples=64, indirect_paths=40000,
+                               indirect_bounces=4, emission_samples=1024)["Combined"]
+    ref = harness.render_cycles(scene, cycles_spp, seed=0, bounces=4)["Combined"]
+    ref2 = harness.render_cycles(scene, cycles_spp, seed=1, bounces=4)["Combined"]
+    assert np.isfinite(ours).all()
+    err = harness.relative_error(ours, ref, edge_contrast=3.0)
+    floor = harness.relative_error(ref2, ref, edge_contrast=3.0)
+    everywhere = harness.relative_error(ours, ref)
+    print(f"\ncornell {name}: MDLC vs Cycles {100 * err:.2f}% away from edges "
+          f"({100 * everywhere:.2f}% everywhere), Cycles seed-to-seed {100 * floor:.2f}%")
+    assert err < 0.05
