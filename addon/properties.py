@@ -27,13 +27,16 @@ class MDLCSceneSettings(bpy.types.PropertyGroup):
         description="Eye rays per pixel, spread over the pixel filter")
     area_light_samples: IntProperty(
         name="Area Light Points", default=64, min=1, soft_max=1024,
-        description="Light points each area light is split into")
+        description="Light points the brightest area light is split into; dimmer ones "
+                    "get a share in proportion to their power")
     sphere_light_samples: IntProperty(
         name="Sphere Light Points", default=16, min=1, soft_max=256,
-        description="Light points each point or spot light with a radius is split into")
+        description="Light points the brightest point or spot light with a radius is split "
+                    "into; dimmer ones get a share in proportion to their power")
     sun_samples: IntProperty(
         name="Sun Points", default=16, min=1, soft_max=256,
-        description="Directions each sun with an angle is split into")
+        description="Directions the brightest sun with an angle is split into; dimmer "
+                    "ones get a share in proportion to their strength")
     emission_samples: IntProperty(
         name="Emission Points", default=256, min=0, soft_max=16384,
         description="Light points shared by all emissive surfaces, in proportion to power")

@@ -12,7 +12,11 @@ quick="${1:-}"
     echo "Written by \`tools/benchmarks.sh $quick\` on $(date -u +%Y-%m-%d), $(nproc) cores,"
     echo "$(python -c 'import platform; print(platform.processor() or platform.machine())')."
     echo
-    echo "## Shadow rays: the renderer's stage against raw embreex on the same rays"
+    echo "## Lightcuts against the exact sum over the same light points"
+    echo
+    python "$REPO/tools/bench_lightcuts.py" $quick
+    echo
+    echo "## Shadow rays: the exact renderer's stage against raw embreex on the same rays"
     echo
     echo '```'
     python "$REPO/tools/bench_rays.py" $quick

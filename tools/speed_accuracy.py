@@ -79,12 +79,12 @@ def sweep(name, build, res, quick):
         img, t = timed(lambda: harness.render_cycles(scene, spp, seed=0, bounces=BOUNCES))
         rows.append(("Cycles", f"{spp} spp", t, harness.relative_error(img["Combined"], ref)))
     mdlc = dict(pixel_samples=16, indirect_bounces=BOUNCES, method="LIGHTCUTS")
-    for ratio in ((0.1, 0.02) if quick else (0.1, 0.05, 0.02, 0.01, 0.005)):
+    for ratio in ((0.1, 0.02) if quick else (0.1, 0.05, 0.02, 0.01)):
         img, t = timed(lambda: harness.render_mdlc(scene, error_ratio=ratio,
-                                                   indirect_paths=4000, **mdlc))
-        rows.append(("MDLC error ratio", f"{ratio} (4000 paths)", t,
+                                                   indirect_paths=10000, **mdlc))
+        rows.append(("MDLC error ratio", f"{ratio} (10000 paths)", t,
                      harness.relative_error(img["Combined"], ref)))
-    for paths in ((500, 2000) if quick else (500, 2000, 8000, 32000)):
+    for paths in ((1000, 4000) if quick else (2000, 10000, 40000)):
         img, t = timed(lambda: harness.render_mdlc(scene, error_ratio=0.02,
                                                    indirect_paths=paths, **mdlc))
         rows.append(("MDLC VPL paths", f"{paths} (ratio 0.02)", t,
@@ -121,7 +121,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="lower resolution and fewer points")
     args = ap.parse_args(argv)
-    res = (64, 36) if args.quick else (128, 72)
+    res = (48, 27) if args.quick else (96, 54)
     results = [sweep("many lights (2,000 point lights)", many_lights, res, args.quick),
                sweep("environment (forest.exr)", environment, res, args.quick)]
     images = os.path.join(REPO, "docs", "images")

@@ -1,11 +1,14 @@
-"""MDLC (exact method) against Cycles on the bundled and shared scenes.
+"""MDLC against Cycles on the bundled and shared scenes.
 
 Prints a table and writes docs/validation.md and side-by-side pictures
 docs/images/validate_<scene>.png (left MDLC, right Cycles, AgX-like display
-by x / (1 + x) and sRGB gamma). Cycles: CPU, fixed seeds, no denoising,
-direct light only; the seed-to-seed difference is Cycles' own noise floor.
+by x / (1 + x) and sRGB gamma). Cycles: CPU, fixed seeds, no denoising;
+direct light only, except the Cornell boxes and the environment-lit scene
+with indirect light (4 diffuse bounces in both engines, Cycles without
+caustics). The seed-to-seed difference is Cycles' own noise floor.
 
     .venv/bin/python tools/validate_cycles.py [--resolution 96 54] [--cycles-spp 4096]
+        [--method LIGHTCUTS|EXACT]
 """
 import argparse
 import os
@@ -55,6 +58,9 @@ def scenes(res):
         harness.diffuse_materials()
         return scene
     yield "environment map (forest.exr)", environment
+    yield "environment map, indirect", environment, 4
+    yield "Cornell box (USD), indirect", lambda: harness.open_cornell_usd((64, 64)), 4
+    yield "Cornell box (OBJ), indirect", lambda: harness.open_cornell_obj((64, 64)), 4
     for name in ("gltfio_04_lights", "appleseed_duplis_06_dupli_lights",
                  "appleseed_duplis_07_dupli_area_lights"):
         def load(name=name):
@@ -73,27 +79,34 @@ def main():
     ap.add_argument("--mdlc-spp", type=int, default=128)
     ap.add_argument("--area-points", type=int, default=64)
     ap.add_argument("--convergence", type=int, nargs="*", default=[16, 64, 256, 1024])
+    ap.add_argument("--method", default="LIGHTCUTS", choices=("LIGHTCUTS", "EXACT"))
+    ap.add_argument("--indirect-paths", type=int, default=40000)
     args = ap.parse_args()
     rows = []
-    for label, build in scenes(tuple(args.resolution)):
+    for label, build, *bounces in scenes(tuple(args.resolution)):
+        bounces = bounces[0] if bounces else 0
         scene = build()
         t0 = time.perf_counter()
-        ours = harness.render_mdlc(scene, pixel_samples=args.mdlc_spp,
+        ours = harness.render_mdlc(scene, pixel_samples=args.mdlc_spp, method=args.method,
                                    area_light_samples=args.area_points,
                                    sphere_light_samples=64, sun_samples=64,
-                                   emission_samples=256, world_samples=1024)["Combined"]
+                                   emission_samples=1024, world_samples=1024,
+                                   indirect_paths=args.indirect_paths if bounces else 0,
+                                   indirect_bounces=max(1, bounces))["Combined"]
         t1 = time.perf_counter()
-        ref = harness.render_cycles(scene, args.cycles_spp, seed=0)["Combined"]
+        ref = harness.render_cycles(scene, args.cycles_spp, seed=0, bounces=bounces)["Combined"]
         t2 = time.perf_counter()
-        ref2 = harness.render_cycles(scene, args.cycles_spp, seed=1)["Combined"]
+        ref2 = harness.render_cycles(scene, args.cycles_spp, seed=1, bounces=bounces)["Combined"]
         err = harness.relative_error(ours, ref)
+        inner = harness.relative_error(ours, ref, edge_contrast=3.0)
         floor = harness.relative_error(ref2, ref)
         ratio = float(ours[..., :3].sum() / ref[..., :3].sum())
-        slug = label.split()[0].replace(" ", "_")
+        slug = "_".join(label.replace(",", "").replace("(", "").replace(")", "").split()[:3])
         picture(os.path.join(REPO, "docs", "images", f"validate_{slug}.png"), ours, ref)
-        rows.append((label, err, floor, ratio, t1 - t0, t2 - t1, slug))
-        print(f"{label:40s} error {100 * err:5.2f}%  Cycles floor {100 * floor:5.2f}%  "
-              f"energy {ratio:.4f}  MDLC {t1 - t0:6.1f} s  Cycles {t2 - t1:6.1f} s", flush=True)
+        rows.append((label, bounces, err, inner, floor, ratio, t1 - t0, t2 - t1, slug))
+        print(f"{label:40s} error {100 * err:5.2f}% (away from edges {100 * inner:5.2f}%)  "
+              f"Cycles floor {100 * floor:5.2f}%  energy {ratio:.4f}  MDLC {t1 - t0:6.1f} s  "
+              f"Cycles {t2 - t1:6.1f} s", flush=True)
     # Error against pixel samples on the default cube, whose silhouettes
     # against the black world dominate its error.
     scene = harness.factory_scene(tuple(args.resolution))
@@ -102,22 +115,27 @@ def main():
     convergence = []
     for spp in args.convergence:
         t0 = time.perf_counter()
-        ours = harness.render_mdlc(scene, pixel_samples=spp)["Combined"]
+        ours = harness.render_mdlc(scene, pixel_samples=spp, method=args.method)["Combined"]
         convergence.append((spp, harness.relative_error(ours, ref), time.perf_counter() - t0))
         print(f"default cube, {spp:5d} samples/pixel: error {100 * convergence[-1][1]:5.2f}%  "
               f"{convergence[-1][2]:6.1f} s", flush=True)
     w, h = args.resolution
     lines = ["# Validation against Cycles", "",
-             f"Written by `tools/validate_cycles.py` ({w}x{h} px, MDLC exact method "
-             f"{args.mdlc_spp} samples/pixel, Cycles {args.cycles_spp} samples/pixel, CPU, "
-             "direct light only, same Blackman-Harris 1.5 px filter, black world).",
+             f"Written by `tools/validate_cycles.py` ({w}x{h} px, Cornell boxes 64x64; MDLC "
+             f"{args.method.lower()} {args.mdlc_spp} samples/pixel, {args.indirect_paths} "
+             f"indirect paths where indirect; Cycles {args.cycles_spp} samples/pixel, CPU, "
+             "same Blackman-Harris 1.5 px filter, black world unless lit by one).",
              "Error: mean absolute relative error over pixels brighter than 1% of the image "
-             "mean; floor: Cycles seed 0 against seed 1; energy: sum of MDLC / sum of Cycles.", "",
-             "| scene | error | Cycles floor | energy | MDLC s | Cycles s |",
-             "|---|---|---|---|---|---|"]
-    for label, err, floor, ratio, tm, tc, _ in rows:
-        lines.append(f"| {label} | {100 * err:.2f}% | {100 * floor:.2f}% | {ratio:.4f} | "
-                     f"{tm:.1f} | {tc:.1f} |")
+             "mean; away from edges: over those whose 3x3 neighbourhood spans less than 3x "
+             "(silhouettes against black and the outlines of lamps seen directly need >= 1024 "
+             "samples per pixel in either engine); floor: Cycles seed 0 against seed 1; "
+             "energy: sum of MDLC / sum of Cycles. Bounces: diffuse bounces of both engines "
+             "(0: direct light only; Cycles without caustics, which MDLC does not carry).", "",
+             "| scene | bounces | error | away from edges | Cycles floor | energy | MDLC s | "
+             "Cycles s |", "|---|---|---|---|---|---|---|---|"]
+    for label, bounces, err, inner, floor, ratio, tm, tc, _ in rows:
+        lines.append(f"| {label} | {bounces} | {100 * err:.2f}% | {100 * inner:.2f}% | "
+                     f"{100 * floor:.2f}% | {ratio:.4f} | {tm:.1f} | {tc:.1f} |")
     lines += ["", "Default cube: MDLC error against its pixel samples (same Cycles reference):",
               "", "| samples/pixel | error | MDLC s |", "|---|---|---|"]
     lines += [f"| {spp} | {100 * err:.2f}% | {t:.1f} |" for spp, err, t in convergence]

@@ -29,7 +29,9 @@ NO_SPOT = -2.0  # spot_cos_half for points without a cone
 
 @dataclass
 class LightSampling:
-    """How many points each light becomes (per light; clamped to >= 1)."""
+    """How many points each light becomes: the brightest light of each kind
+    gets `area`, `sphere` or `sun` points, the others in proportion to their
+    power (at least 1)."""
     area: int = 64
     sphere: int = 16
     sun: int = 16
@@ -140,8 +142,11 @@ def emitter_area(light: Light) -> float:
     return np.pi * np.sin(half) ** 2 if half > 0 else 1.0
 
 
-def discretise_light(light: Light, index: int, sampling: LightSampling) -> LightPoints:
-    """Turn one Light into light points (see the module docstring for units)."""
+def discretise_light(light: Light, index: int, sampling: LightSampling,
+                     share: float = 1.0) -> LightPoints:
+    """Turn one Light into light points (see the module docstring for units).
+    share in (0, 1] scales the point count of area, sphere and sun lights
+    (at least one point)."""
     rgb = np.asarray(light.color, np.float64) * light.power
     if not light.normalize:
         rgb = rgb * emitter_area(light)  # Cycles then skips the 1/area
@@ -154,7 +159,7 @@ def discretise_light(light: Light, index: int, sampling: LightSampling) -> Light
         r = float(light.radius)
         if r <= 0.0:
             return make_points(OMNI, centre[None], np.zeros(3), intensity, index, m, spot=spot)
-        k = max(1, sampling.sphere)
+        k = max(1, int(np.ceil(sampling.sphere * share)))
         # Cycles samples a sphere light's visible cap (or, with soft falloff, a
         # disk facing the shaded point): seen from anywhere, a uniform disk of
         # radius r. Points in the ball with density 1 / sqrt(r^2 - |p|^2) project
@@ -166,7 +171,7 @@ def discretise_light(light: Light, index: int, sampling: LightSampling) -> Light
         return make_points(OMNI, pos, np.zeros(3), intensity / k, index, m,
                            falloff_offset=offset, spot=spot)
     if light.kind == "AREA":
-        k = max(1, sampling.area)
+        k = max(1, int(np.ceil(sampling.area * share)))
         u_axis, v_axis = _axis(m, 0) * light.size, _axis(m, 1) * light.size_y
         if light.shape in ("SQUARE", "DISK"):
             v_axis = _axis(m, 1) * light.size
@@ -186,7 +191,7 @@ def discretise_light(light: Light, index: int, sampling: LightSampling) -> Light
     if light.kind == "SUN":
         towards = _unit(_axis(m, 2))
         half = 0.5 * float(light.angle)
-        k = max(1, sampling.sun) if half > 0 else 1
+        k = max(1, int(np.ceil(sampling.sun * share))) if half > 0 else 1
         if half <= 0:
             return make_points(DIRECTIONAL, towards[None], np.zeros(3), rgb, index)
         local = uniform_cone(k, np.cos(half), seed)
@@ -201,5 +206,25 @@ def discretise_light(light: Light, index: int, sampling: LightSampling) -> Light
     raise ValueError(f"unknown light kind {light.kind!r}")
 
 
+def light_shares(lights: list[Light]) -> np.ndarray:
+    """Each light's power relative to the brightest light of its kind
+    (point and spot, area, sun; luminance of colour x power): the share of
+    the user's per-light point count it gets, so that dim lights, whose
+    errors matter less, take fewer points and no light takes more than the
+    brightest."""
+    lum = np.array([max(0.0, float(np.dot(l.color, [0.2126, 0.7152, 0.0722]) * l.power)
+                        * (emitter_area(l) if not l.normalize else 1.0)) for l in lights])
+    group = np.array([{"SPOT": "POINT"}.get(l.kind, l.kind) for l in lights])
+    share = np.ones(len(lights))
+    for kind in set(group):
+        sel = group == kind
+        top = lum[sel].max()
+        if top > 0:
+            share[sel] = lum[sel] / top
+    return share
+
+
 def discretise_lights(lights: list[Light], sampling: LightSampling) -> LightPoints:
-    return LightPoints.concatenate([discretise_light(l, i, sampling) for i, l in enumerate(lights)])
+    share = light_shares(lights)
+    return LightPoints.concatenate([discretise_light(l, i, sampling, share[i])
+                                    for i, l in enumerate(lights)])

@@ -35,6 +35,7 @@ from .shading import ShadingPoints
 from .tracer import Tracer
 
 BACKGROUND_DEPTH = 1.0e10  # Blender's Depth for rays that hit nothing
+EXACT_BELOW = 64  # LIGHTCUTS sums scenes of at most this many light points exactly
 
 
 def shading_points(s: EyeSamples, lit: np.ndarray, rep_set: np.ndarray) -> ShadingPoints:
@@ -155,13 +156,15 @@ class Renderer:
         self.stats.light_points = len(self.lights)
         self.filter = PixelFilter(settings.filter_type, settings.filter_width)
         t3 = time.perf_counter()
+        if settings.method not in ("LIGHTCUTS", "EXACT"):
+            raise ValueError(f"unknown method {settings.method!r}")
         self.tree = self.node_bounds = None
-        if settings.method == "LIGHTCUTS":
+        # A handful of light points is cheaper summed exactly than cut: a cut
+        # refines most of them anyway, at a bookkeeping cost per node.
+        if settings.method == "LIGHTCUTS" and len(self.lights) > EXACT_BELOW:
             self.tree = build_light_tree(self.lights, settings.tree_builder, sampling.seed,
                                          settings.cut.representatives)
             self.node_bounds = NodeBounds(self.tree)
-        elif settings.method != "EXACT":
-            raise ValueError(f"unknown method {settings.method!r}")
         t4 = time.perf_counter()
         self.stats.seconds.update(geometry=t1 - t0, bvh=t2 - t1, lights=t3 - t2,
                                   light_tree=t4 - t3)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import mdlc_core as m
-from mdlc_core.lights import LightSampling
+from mdlc_core.lights import LightSampling, discretise_lights
 from scenes import centre, floor_scene, translate
 
 A = 0.5
@@ -166,3 +166,18 @@ def test_environment_map_importance_sampling():
     t0, t1 = np.pi * (1 - 28 / 32), np.pi * (1 - 24 / 32)
     e = 2.0 * np.pi * (np.sin(t1) ** 2 - np.sin(t0) ** 2) / 2 * 2.0  # 2 pi int cos sin
     assert centre(render(sc, world=4096)) == pytest.approx(np.full(3, A / np.pi * e), rel=1e-2)
+
+
+def test_point_counts_follow_power():
+    """The brightest area light gets the user's count, a dimmer one its
+    share; the points of each still carry the light's whole power."""
+    bright = m.Light("a", "AREA", np.ones(3), 100.0, np.eye(4))
+    dim = m.Light("b", "AREA", np.ones(3), 10.0, np.eye(4))
+    off = m.Light("c", "AREA", np.ones(3), 0.0, np.eye(4))
+    sun = m.Light("s", "SUN", np.ones(3), 0.01, np.eye(4), angle=0.1)
+    points = discretise_lights([bright, dim, off, sun], LightSampling(area=64, sun=16))
+    counts = np.bincount(points.source, minlength=4)
+    assert list(counts) == [64, 7, 1, 16]  # the only sun is the brightest sun
+    for i, light in enumerate((bright, dim)):
+        total = points.intensity[points.source == i].sum(axis=0)
+        assert np.allclose(total * np.pi, light.power)  # L A = P / pi, summed over points

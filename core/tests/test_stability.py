@@ -26,6 +26,9 @@ def corner_scene():
     sc.lights.append(m.Light("touch", "POINT", np.ones(3), 50.0, translate(-0.5, 0.999, 0.5)))
     sc.lights.append(m.Light("bright", "SPOT", np.ones(3), 2000.0, translate(-1.5, -0.5, 2.5),
                              spot_size=0.5, spot_blend=0.0))
+    # 64 area points: enough light points for the lightcut to be used at all.
+    sc.lights.append(m.Light("panel", "AREA", np.ones(3), 5.0, translate(1.5, -1.0, 2.8),
+                             size=0.6))
     return sc
 
 
@@ -45,7 +48,7 @@ def check_against_exact(scene, spp=4, **settings):
 def test_light_touching_a_wall_and_a_dark_side():
     cuts, exact = check_against_exact(corner_scene())
     la = cuts.combined[..., :3] @ LUMINANCE
-    assert la.max() > 100 * np.median(la[la > 0])  # a bright spot beside dark areas
+    assert la.max() > 20 * np.median(la[la > 0])  # a bright spot beside dark areas
     assert cuts.stats.max_cut <= 1000
 
 
