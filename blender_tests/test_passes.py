@@ -105,13 +105,15 @@ def test_lightcut_passes_bound_the_error(scene):
     bpy.context.object.data.size = 3
     vl = scene.view_layers[0]
     vl.mdlc.use_pass_cut_size = vl.mdlc.use_pass_error_bound = True
-    cuts = harness.render_mdlc(scene, pixel_samples=4, method="LIGHTCUTS", max_cut=40)
-    exact = harness.render_mdlc(scene, pixel_samples=4, method="EXACT")
+    # 600 area points: above the light count under which Lightcuts sums exactly.
+    cuts = harness.render_mdlc(scene, pixel_samples=4, method="LIGHTCUTS", max_cut=40,
+                               area_light_samples=600)
+    exact = harness.render_mdlc(scene, pixel_samples=4, method="EXACT", area_light_samples=600)
     h, w = 54, 96
     mid = (slice(h // 2 - 5, h // 2 + 5), slice(w // 2 - 5, w // 2 + 5))
     cut = cuts["Cut Size"][..., 0]
     assert (cut[mid] >= 1).all() and cut.max() <= 40 and cut[0, 0] == 0
-    assert np.allclose(exact["Cut Size"][mid], 16 + 64)  # every light point: sphere + area
+    assert np.allclose(exact["Cut Size"][mid], 16 + 600)  # every light point: sphere + area
     lum = np.array([0.2126, 0.7152, 0.0722])
     a = cuts["Combined"][..., :3] @ lum
     b = exact["Combined"][..., :3] @ lum

@@ -16,6 +16,10 @@ quick="${1:-}"
     echo
     python "$REPO/tools/bench_lightcuts.py" $quick
     echo
+    echo "## The bias of the VPL clamp"
+    echo
+    python "$REPO/tools/bench_vpl_clamp.py" $quick
+    echo
     echo "## Shadow rays: the exact renderer's stage against raw embreex on the same rays"
     echo
     echo '```'

@@ -35,7 +35,6 @@ from .shading import ShadingPoints
 from .tracer import Tracer
 
 BACKGROUND_DEPTH = 1.0e10  # Blender's Depth for rays that hit nothing
-EXACT_BELOW = 64  # LIGHTCUTS sums scenes of at most this many light points exactly
 
 
 def shading_points(s: EyeSamples, lit: np.ndarray, rep_set: np.ndarray) -> ShadingPoints:
@@ -68,6 +67,7 @@ class RenderSettings:
     max_band_pixels: the unit of work between progress updates and cancel
     checks."""
     method: str = "LIGHTCUTS"
+    exact_below: int = 512
     cut: CutSettings = field(default_factory=CutSettings)
     indirect: VPLSettings = field(default_factory=VPLSettings)
     tree_builder: str = "agglomerative"
@@ -159,9 +159,9 @@ class Renderer:
         if settings.method not in ("LIGHTCUTS", "EXACT"):
             raise ValueError(f"unknown method {settings.method!r}")
         self.tree = self.node_bounds = None
-        # A handful of light points is cheaper summed exactly than cut: a cut
-        # refines most of them anyway, at a bookkeeping cost per node.
-        if settings.method == "LIGHTCUTS" and len(self.lights) > EXACT_BELOW:
+        # A few hundred light points are cheaper summed exactly than cut: a
+        # cut node costs about ten times an exact pair in bookkeeping.
+        if settings.method == "LIGHTCUTS" and len(self.lights) > settings.exact_below:
             self.tree = build_light_tree(self.lights, settings.tree_builder, sampling.seed,
                                          settings.cut.representatives)
             self.node_bounds = NodeBounds(self.tree)

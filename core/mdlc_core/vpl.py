@@ -18,8 +18,9 @@ disk covering the scene.
 The singularity: a VPL lights a point at distance d with 1 / d^2, which
 spikes near the VPL (bright splotches near corners). VPLs clamp d^2 from
 below at (clamp x the scene's bounding-box half-diagonal)^2, a bias that
-removes some light near corners; it is what `clamp` trades, measured in
-docs/indirect.md. Glossy inter-reflection (caustics) is not carried.
+removes some light near corners; it is what `clamp` trades, measured by
+tools/bench_vpl_clamp.py (docs/benchmarks.md). Light reflected by glossy
+surfaces onto others (caustics) is not carried.
 """
 from __future__ import annotations
 

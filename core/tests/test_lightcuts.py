@@ -122,7 +122,8 @@ def render_pair(scene, spp, **cut):
     """(lightcut, exact) RenderOutputs of the same scene and light points."""
     out = []
     for method in ("LIGHTCUTS", "EXACT"):
-        settings = m.RenderSettings(method=method, pixel_samples=spp, cut=CutSettings(**cut))
+        settings = m.RenderSettings(method=method, pixel_samples=spp, cut=CutSettings(**cut),
+                                    exact_below=0)
         out.append(m.render(scene, settings))
     return out
 

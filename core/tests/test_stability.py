@@ -10,33 +10,14 @@ import mdlc_core as m
 from mdlc_core.light_tree import LUMINANCE
 from mdlc_core.lightcuts import CutSettings
 from mdlc_core.vpl import VPLSettings
-from scenes import box, look_at, many_lights_scene, translate
-
-
-def corner_scene():
-    """A floor meeting a wall, seen into the corner; a point light 1 mm
-    from the wall, a bright spot on one side and a dark, shadowed side."""
-    cam = m.Camera(matrix=look_at((2.5, -3.0, 1.5), (0, 0.5, 0.3)), width=24, height=18)
-    sc = m.Scene(camera=cam)
-    sc.meshes += [box((-3, -3, -1), (3, 3, 0), "floor"), box((-3, 1, 0), (3, 1.2, 3), "wall"),
-                  box((0.2, -0.5, 0), (1.2, 0.5, 1.5), "pillar")]
-    sc.materials.append(m.Material("white", np.full(3, 0.8, np.float32)))
-    for i in range(3):
-        sc.instances.append(m.Instance(i, np.eye(4), np.array([0])))
-    sc.lights.append(m.Light("touch", "POINT", np.ones(3), 50.0, translate(-0.5, 0.999, 0.5)))
-    sc.lights.append(m.Light("bright", "SPOT", np.ones(3), 2000.0, translate(-1.5, -0.5, 2.5),
-                             spot_size=0.5, spot_blend=0.0))
-    # 64 area points: enough light points for the lightcut to be used at all.
-    sc.lights.append(m.Light("panel", "AREA", np.ones(3), 5.0, translate(1.5, -1.0, 2.8),
-                             size=0.6))
-    return sc
+from scenes import corner_scene, many_lights_scene
 
 
 def check_against_exact(scene, spp=4, **settings):
     out = {}
     for method in ("LIGHTCUTS", "EXACT"):
         out[method] = m.render(scene, m.RenderSettings(method=method, pixel_samples=spp,
-                                                       **settings))
+                                                       exact_below=0, **settings))
     cuts, exact = out["LIGHTCUTS"], out["EXACT"]
     for img in (cuts.combined, cuts.error_bound, cuts.cut_size):
         assert np.isfinite(img).all()
