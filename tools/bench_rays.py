@@ -40,20 +40,11 @@ from mdlc_core.lights import LightSampling
 from mdlc_core.scene import Camera, Instance, Light, Material, Mesh, Scene
 from mdlc_core.tracer import Tracer
 
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "core", "tests"))
+from scenes import look_at  # noqa: E402
+
 
 # ---------------------------------------------------------------- scene ----
-
-def _look_at(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
-    eye, target, up = (np.asarray(v, np.float64) for v in (eye, target, up))
-    z = eye - target
-    z /= np.linalg.norm(z)
-    x = np.cross(up, z)
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    m = np.eye(4)
-    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = x, y, z, eye
-    return m
-
 
 def _flat_mesh(name: str, positions: np.ndarray, triangles: np.ndarray) -> Mesh:
     p = positions.astype(np.float32)
@@ -105,7 +96,7 @@ def build_scene(width: int, height: int, boxes: int = 400, loose: int = 2000,
     m = np.eye(4)
     m[:3, 3] = [-1.0, 2.0, 7.0]  # faces down (-Z)
     lights.append(Light("area", "AREA", np.ones(3), 2000.0, m, size=3.0))
-    cam = Camera(_look_at((0.0, -13.0, 8.0), (0.0, 0.0, 0.0)), width, height, lens=35.0)
+    cam = Camera(look_at((0.0, -13.0, 8.0), (0.0, 0.0, 0.0)), width, height, lens=35.0)
     return Scene(cam, meshes, inst, mats, lights=lights)
 
 

@@ -101,7 +101,7 @@ def main():
         inner = harness.relative_error(ours, ref, edge_contrast=3.0)
         floor = harness.relative_error(ref2, ref)
         ratio = float(ours[..., :3].sum() / ref[..., :3].sum())
-        slug = "_".join(label.replace(",", "").replace("(", "").replace(")", "").split()[:3])
+        slug = "_".join("".join(c if c.isalnum() or c == "_" else " " for c in label).split()[:3])
         picture(os.path.join(REPO, "docs", "images", f"validate_{slug}.png"), ours, ref)
         rows.append((label, bounces, err, inner, floor, ratio, t1 - t0, t2 - t1, slug))
         print(f"{label:40s} error {100 * err:5.2f}% (away from edges {100 * inner:5.2f}%)  "

@@ -12,7 +12,7 @@ import numpy as np
 
 from .bounds import NodeBounds
 from .light_tree import LightTree
-from .lightcuts import CutSettings, _Bounds, _Pairs
+from .lightcuts import CutSettings, PairBounds, PairTerms
 from .lights import LightPoints
 from .shading import ShadingPoints
 from .tracer import Tracer
@@ -22,8 +22,8 @@ def heap_cuts(points: ShadingPoints, floor: np.ndarray, lights: LightPoints, tre
               node_bounds: NodeBounds, tracer: Tracer, settings: CutSettings,
               which: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Radiance (K, 3) and cut sizes (K,) of the gather points `which`."""
-    pairs = _Pairs(points, lights, tracer)
-    bound = _Bounds(points, node_bounds)
+    pairs = PairTerms(points, lights, tracer)
+    bound = PairBounds(points, node_bounds)
     radiance = np.zeros((len(which), 3))
     sizes = np.zeros(len(which), np.int64)
     for k, gi in enumerate(which):

@@ -51,7 +51,7 @@ class CutResult:
     error_bound: np.ndarray
 
 
-class _Pairs:
+class PairTerms:
     """Evaluates u, the lobe terms M G V per unit intensity (K, L), for
     (gather, light) pairs, shadow rays included."""
 
@@ -72,7 +72,7 @@ class _Pairs:
         return u
 
 
-class _Bounds:
+class PairBounds:
     """Bounds of (gather point, node) pairs in luminance of the radiance
     contribution: G_ub * sum over lobes of lobe_ub * (I_C . weight_lobe)."""
 
@@ -114,8 +114,8 @@ def shade_lightcuts(points: ShadingPoints, floor: np.ndarray, lights: LightPoint
     error = np.zeros(p)
     if p == 0 or len(tree.roots) == 0:
         return CutResult(np.zeros((p, 3)), cut, error)
-    pairs = _Pairs(points, lights, tracer)
-    bound = _Bounds(points, node_bounds)
+    pairs = PairTerms(points, lights, tracer)
+    bound = PairBounds(points, node_bounds)
     weight = bound.weight
     eps, max_cut = settings.error_ratio, max(1, settings.max_cut)
 

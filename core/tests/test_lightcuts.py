@@ -7,7 +7,7 @@ import mdlc_core as m
 from mdlc_core.bounds import NodeBounds
 from mdlc_core.heap_cut import heap_cuts
 from mdlc_core.light_tree import LUMINANCE, build_light_tree
-from mdlc_core.lightcuts import CutSettings, _Bounds, shade_lightcuts
+from mdlc_core.lightcuts import CutSettings, PairBounds, shade_lightcuts
 from mdlc_core.lights import DIRECTIONAL, OMNI, ORIENTED, LightPoints, make_points
 from mdlc_core.shading import ShadingPoints, shading_terms
 from scenes import floor_scene, many_lights_scene, translate
@@ -100,7 +100,7 @@ def test_bounds_hold_for_every_light_of_a_node(glossy):
     tree = build_light_tree(lights, "agglomerative")
     sets = leaf_sets(tree)
     points = random_points(300, glossy)
-    bound = _Bounds(points, NodeBounds(tree))
+    bound = PairBounds(points, NodeBounds(tree))
     rng = np.random.default_rng(5)
     nodes = rng.choice(np.nonzero(tree.left >= 0)[0], 150, replace=False)
     checked = 0
