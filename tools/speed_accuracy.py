@@ -75,20 +75,27 @@ def sweep(name, build, res, quick):
     ref, t_ref = timed(lambda: harness.render_cycles(scene, ref_spp, seed=7, bounces=BOUNCES))
     ref = ref["Combined"]
     rows = []
+
+    def row(series, label, img, t):
+        rows.append((series, label, t, harness.relative_error(img["Combined"], ref),
+                     harness.relative_error(img["Combined"], ref, edge_contrast=3.0)))
+
     for spp in ((4, 16, 64) if quick else (4, 16, 64, 256, 1024)):
         img, t = timed(lambda: harness.render_cycles(scene, spp, seed=0, bounces=BOUNCES))
-        rows.append(("Cycles", f"{spp} spp", t, harness.relative_error(img["Combined"], ref)))
-    mdlc = dict(pixel_samples=16, indirect_bounces=BOUNCES, method="LIGHTCUTS")
+        row("Cycles", f"{spp} spp", img, t)
+    mdlc = dict(indirect_bounces=BOUNCES, method="LIGHTCUTS")
     for ratio in ((0.1, 0.02) if quick else (0.1, 0.05, 0.02, 0.01)):
-        img, t = timed(lambda: harness.render_mdlc(scene, error_ratio=ratio,
+        img, t = timed(lambda: harness.render_mdlc(scene, error_ratio=ratio, pixel_samples=16,
                                                    indirect_paths=10000, **mdlc))
-        rows.append(("MDLC error ratio", f"{ratio} (10000 paths)", t,
-                     harness.relative_error(img["Combined"], ref)))
+        row("MDLC error ratio", f"{ratio} (16 spp, 10000 paths)", img, t)
     for paths in ((1000, 4000) if quick else (2000, 10000, 40000)):
-        img, t = timed(lambda: harness.render_mdlc(scene, error_ratio=0.02,
+        img, t = timed(lambda: harness.render_mdlc(scene, error_ratio=0.02, pixel_samples=16,
                                                    indirect_paths=paths, **mdlc))
-        rows.append(("MDLC VPL paths", f"{paths} (ratio 0.02)", t,
-                     harness.relative_error(img["Combined"], ref)))
+        row("MDLC VPL paths", f"{paths} (16 spp, ratio 0.02)", img, t)
+    for spp in ((4, 16) if quick else (4, 16, 64)):
+        img, t = timed(lambda: harness.render_mdlc(scene, error_ratio=0.02, pixel_samples=spp,
+                                                   indirect_paths=10000, **mdlc))
+        row("MDLC pixel samples", f"{spp} spp (ratio 0.02, 10000 paths)", img, t)
     return dict(name=name, rows=rows, ref=(ref_spp, t_ref))
 
 
@@ -96,22 +103,24 @@ def plot(result, path):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6, 4), dpi=110)
-    for series, marker in (("Cycles", "o-"), ("MDLC error ratio", "s-"), ("MDLC VPL paths", "^-")):
-        pts = [(t, e, label) for s, label, t, e in result["rows"] if s == series]
-        if not pts:
-            continue
-        ax.plot([p[0] for p in pts], [100 * p[1] for p in pts], marker, label=series)
-        for t, e, label in pts:
-            ax.annotate(label.split(" (")[0], (t, 100 * e), fontsize=7,
-                        textcoords="offset points", xytext=(4, 3))
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("render time, s (wall, this machine)")
-    ax.set_ylabel("mean relative error vs converged Cycles, %")
-    ax.set_title(result["name"])
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), dpi=110, sharey=True)
+    for ax, column, title in ((axes[0], 3, "every pixel"), (axes[1], 4, "away from edges")):
+        for series, marker in (("Cycles", "o-"), ("MDLC error ratio", "s-"),
+                               ("MDLC VPL paths", "^-"), ("MDLC pixel samples", "d-")):
+            pts = [(r[2], r[column], r[1]) for r in result["rows"] if r[0] == series]
+            if not pts:
+                continue
+            ax.plot([p[0] for p in pts], [100 * p[1] for p in pts], marker, label=series)
+            for t, e, label in pts:
+                ax.annotate(label.split(" (")[0], (t, 100 * e), fontsize=7,
+                            textcoords="offset points", xytext=(4, 3))
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("render time, s (wall, this machine)")
+        ax.set_title(f"{result['name']}: {title}")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel("mean relative error vs converged Cycles, %")
+    axes[0].legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
@@ -130,17 +139,20 @@ def main(argv=None):
              f"Written by `tools/speed_accuracy.sh{' --quick' if args.quick else ''}` on "
              f"{time.strftime('%Y-%m-%d', time.gmtime())}, {os.cpu_count()} cores, "
              f"{res[0]}x{res[1]} pixels. Both engines: diffuse materials, {BOUNCES} diffuse "
-             "bounces, no caustics; MDLC 16 pixel samples. Error: mean absolute relative "
-             "error against Cycles at the reference sample count (another seed); time: wall "
-             "seconds of the whole render, export included.", ""]
+             "bounces, no caustics. Error: mean absolute relative error against Cycles at the "
+             "reference sample count (another seed), over every pixel and away from edges "
+             "(pixels whose 3x3 neighbourhood spans less than 3x: silhouettes and lamp "
+             "outlines need many pixel samples in either engine); time: wall seconds of the "
+             "whole render, export included.", ""]
     for i, r in enumerate(results):
         png = f"speed_accuracy_{i}.png"
         plot(r, os.path.join(images, png))
         lines += [f"## {r['name']}", "",
                   f"Reference: Cycles {r['ref'][0]} spp, {r['ref'][1]:.1f} s.", "",
                   f"![error against time](images/{png})", "",
-                  "| engine | setting | time s | error |", "|---|---|---|---|"]
-        lines += [f"| {s} | {label} | {t:.2f} | {100 * e:.2f}% |" for s, label, t, e in r["rows"]]
+                  "| engine | setting | time s | error | away from edges |", "|---|---|---|---|---|"]
+        lines += [f"| {s} | {label} | {t:.2f} | {100 * e:.2f}% | {100 * inner:.2f}% |"
+                  for s, label, t, e, inner in r["rows"]]
         lines.append("")
     with open(os.path.join(REPO, "docs", "speed_accuracy.md"), "w") as f:
         f.write("\n".join(lines))

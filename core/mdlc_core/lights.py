@@ -35,8 +35,8 @@ class LightSampling:
     area: int = 64
     sphere: int = 16
     sun: int = 16
-    emission: int = 256  # for all emissive surfaces of the scene together
-    world: int = 64  # directions the world background becomes
+    emission: int = 1024  # for all emissive surfaces of the scene together
+    world: int = 1024  # directions the world background becomes
     seed: int = 0
 
 
