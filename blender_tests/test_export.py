@@ -7,6 +7,7 @@ import bpy
 import harness
 from addon.export import export_scene
 from addon.export.light import light_color
+from mdlc_core.scene import LUMINANCE
 
 
 def floor_and_cube(scene):
@@ -110,7 +111,7 @@ def test_light_colour_temperature_and_exposure(scene, temperature):
     tint = np.array(light.temperature_color[:3])
     assert light_color(light) == pytest.approx(np.array([1.0, 0.5, 0.25]) * tint * 2 ** 1.5)
     # Blender's blackbody is normalised to unit Rec.709 luminance.
-    assert tint @ [0.2126, 0.7152, 0.0722] == pytest.approx(1.0, abs=2e-3)
+    assert tint @ LUMINANCE == pytest.approx(1.0, abs=2e-3)
 
 
 def test_render_disabled_objects_are_not_rendered(scene):

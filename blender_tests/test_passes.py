@@ -6,6 +6,7 @@ import numpy as np
 
 import bpy
 import harness
+from mdlc_core.scene import LUMINANCE
 
 
 def top_down_plane(scene, color=(0.2, 0.5, 0.7)):
@@ -114,9 +115,8 @@ def test_lightcut_passes_bound_the_error(scene):
     cut = cuts["Cut Size"][..., 0]
     assert (cut[mid] >= 1).all() and cut.max() <= 40 and cut[0, 0] == 0
     assert np.allclose(exact["Cut Size"][mid], 16 + 600)  # every light point: sphere + area
-    lum = np.array([0.2126, 0.7152, 0.0722])
-    a = cuts["Combined"][..., :3] @ lum
-    b = exact["Combined"][..., :3] @ lum
+    a = cuts["Combined"][..., :3] @ LUMINANCE
+    b = exact["Combined"][..., :3] @ LUMINANCE
     bound = cuts["Error Bound"][..., 0]
     assert np.isfinite(bound).all() and (bound >= 0).all()
     assert (np.abs(a - b) <= bound * a * 1.001 + 1e-6).all()

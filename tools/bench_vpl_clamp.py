@@ -20,7 +20,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "core", "tests"))
 import mdlc_core as m  # noqa: E402
-from mdlc_core.light_tree import LUMINANCE  # noqa: E402
+from mdlc_core.scene import LUMINANCE  # noqa: E402
 from mdlc_core.vpl import VPLSettings  # noqa: E402
 from scenes import corner_scene, integrating_sphere  # noqa: E402
 

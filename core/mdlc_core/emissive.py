@@ -16,10 +16,10 @@ from .geometry import Geometry
 from .lights import ORIENTED, LightPoints, make_points
 from .materials import MaterialTable
 from .sampling import rng, stratified_square
+from .scene import LUMINANCE
 from .tracer import surface_steps
 
 EMISSIVE_SOURCE = -1  # LightPoints.source of points from emissive surfaces
-_LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
 
 
 def emissive_light_points(geometry: Geometry, materials: MaterialTable, count: int,
@@ -28,7 +28,7 @@ def emissive_light_points(geometry: Geometry, materials: MaterialTable, count: i
     if len(geometry.triangles) == 0 or count <= 0:
         return LightPoints.concatenate([])
     radiance = materials.emitted(geometry.tri_material)
-    power = np.maximum(radiance @ _LUMINANCE, 0.0)
+    power = np.maximum(radiance @ LUMINANCE, 0.0)
     tris = np.nonzero(power > 0)[0]
     if len(tris) == 0:
         return LightPoints.concatenate([])

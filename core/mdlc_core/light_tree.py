@@ -29,8 +29,8 @@ import numpy as np
 
 from .lights import DIRECTIONAL, KINDS, ORIENTED, LightPoints
 from .sampling import rng
+from .scene import LUMINANCE
 
-LUMINANCE = np.array([0.2126, 0.7152, 0.0722])  # Rec.709 weights for scalar bounds
 WINDOW = 8  # agglomerative: neighbours searched on each side in Morton order
 
 

@@ -21,9 +21,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .bounds import NodeBounds, frames
-from .light_tree import LUMINANCE, LightTree
+from .light_tree import LightTree
 from .lights import LightPoints
 from .microfacet import max_d, max_k, reflect
+from .scene import LUMINANCE
 from .shading import ShadingPoints, shading_terms
 from .tracer import Tracer, shadow_rays, surface_steps
 

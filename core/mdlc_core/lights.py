@@ -20,7 +20,7 @@ import numpy as np
 
 from .sampling import (concentric_disk, projected_disk_ball, stable_seed, stratified_square,
                        uniform_cone)
-from .scene import Light
+from .scene import LUMINANCE, Light
 
 OMNI, ORIENTED, DIRECTIONAL = 0, 1, 2
 KINDS = (OMNI, ORIENTED, DIRECTIONAL)
@@ -212,7 +212,7 @@ def light_shares(lights: list[Light]) -> np.ndarray:
     the user's per-light point count it gets, so that dim lights, whose
     errors matter less, take fewer points and no light takes more than the
     brightest."""
-    lum = np.array([max(0.0, float(np.dot(l.color, [0.2126, 0.7152, 0.0722]) * l.power)
+    lum = np.array([max(0.0, float(np.dot(l.color, LUMINANCE) * l.power)
                         * (emitter_area(l) if not l.normalize else 1.0)) for l in lights])
     group = np.array([{"SPOT": "POINT"}.get(l.kind, l.kind) for l in lights])
     share = np.ones(len(lights))

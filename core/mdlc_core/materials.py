@@ -8,9 +8,8 @@ import numpy as np
 
 from . import textures
 from .microfacet import ALPHA_MIN, directional_albedo
-from .scene import Scene
+from .scene import LUMINANCE, Scene
 
-_LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
 DEFAULT_SPECULAR = 0.04  # Principled defaults: IOR 1.5, Specular IOR Level 0.5
 
 
@@ -75,7 +74,7 @@ class MaterialTable:
         spec = self.specular[mat]
         alpha = self.alpha[mat]
         f0_dielectric = spec[:, None] * self.tint[mat]
-        layer = directional_albedo(cos_o, alpha, f0_dielectric @ _LUMINANCE)
+        layer = directional_albedo(cos_o, alpha, f0_dielectric @ LUMINANCE)
         layer = np.where(spec > 0, layer, 0.0)[:, None]
         diffuse = (1.0 - metal) * base * (1.0 - layer)
         f0 = (1.0 - metal) * f0_dielectric + metal * base

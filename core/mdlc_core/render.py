@@ -20,7 +20,7 @@ from .camera import CameraModel
 from .emitters import emitted_radiance
 from .bounds import NodeBounds
 from .exact import shade_exact
-from .light_tree import LUMINANCE, build_light_tree
+from .light_tree import build_light_tree
 from .lightcuts import CutSettings, shade_lightcuts
 from .gather import EyeSamples, pixel_sample_positions, trace_eye_samples
 from .geometry import build_geometry
@@ -30,7 +30,7 @@ from .vpl import VPLSettings, trace_vpls
 from .world import background, world_light_points
 from .materials import MaterialTable
 from .pixel_filter import PixelFilter
-from .scene import Scene
+from .scene import LUMINANCE, Scene
 from .shading import ShadingPoints
 from .tracer import Tracer
 

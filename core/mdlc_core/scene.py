@@ -13,6 +13,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
+"""Rec.709 luminance weights of scene-linear RGB: power and error measures
+that need one number per colour."""
+
 
 @dataclass
 class Mesh:

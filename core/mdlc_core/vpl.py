@@ -32,12 +32,12 @@ from .geometry import Geometry
 from .lights import DIRECTIONAL, NO_SPOT, OMNI, ORIENTED, LightPoints, make_points
 from .materials import MaterialTable
 from .sampling import rng
+from .scene import LUMINANCE
 from .shading import spot_attenuation, spread_attenuation
 from .surface import surface_hits
 from .tracer import Tracer, offset_origins, surface_steps
 
 VPL_SOURCE = -3  # LightPoints.source of virtual point lights
-_LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
 
 
 @dataclass
@@ -111,7 +111,7 @@ def emit_rays(lights: LightPoints, count: int, centre: np.ndarray, radius: float
     lights' total emitted flux)."""
     cone_axis, cone_cos = _spot_cones(lights)
     power = light_power(lights, radius, cone_cos)
-    lum = np.maximum(power @ _LUMINANCE, 0.0)
+    lum = np.maximum(power @ LUMINANCE, 0.0)
     cdf = np.cumsum(lum)
     pick = (np.arange(count) + gen.random(count)) / count * cdf[-1]
     li = np.minimum(np.searchsorted(cdf, pick, side="right"), len(lights) - 1)
@@ -176,7 +176,7 @@ def trace_vpls(lights: LightPoints, geometry: Geometry, materials: MaterialTable
         albedo = materials.lobes(sh.material, sh.uv, np.clip(cos_in, 0.0, 1.0)).diffuse
         steps = surface_steps(sh.position, sh.geometric_normal)
         intensity = flux * albedo / np.pi
-        keep = intensity @ _LUMINANCE > 0
+        keep = intensity @ LUMINANCE > 0
         out.append(make_points(ORIENTED, (sh.position + steps)[keep], sh.normal[keep],
                                intensity[keep], VPL_SOURCE, min_distance2=clamp2))
         if bounce + 1 == settings.bounces:

@@ -13,10 +13,9 @@ import numpy as np
 from . import textures
 from .lights import DIRECTIONAL, LightPoints, LightSampling, make_points
 from .sampling import fibonacci_sphere, rng, stable_seed, stratified_square
-from .scene import Scene
+from .scene import LUMINANCE, Scene
 
 WORLD_SOURCE = -2  # LightPoints.source of the world's directional points
-_LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
 
 
 def direction_to_uv(d: np.ndarray) -> np.ndarray:
@@ -58,7 +57,7 @@ def world_light_points(scene: Scene, sampling: LightSampling) -> LightPoints:
     h, w = pixels.shape[:2]
     theta = np.pi * (1.0 - (np.arange(h) + 0.5) / h)  # row centres, bottom row = nadir
     solid_angle = (np.sin(theta) * (np.pi / h) * (2.0 * np.pi / w))[:, None]  # (h, 1)
-    weight = (np.maximum(pixels @ _LUMINANCE, 0.0) * solid_angle).ravel()
+    weight = (np.maximum(pixels @ LUMINANCE, 0.0) * solid_angle).ravel()
     if weight.sum() <= 0:
         return LightPoints.concatenate([])
     cdf = np.cumsum(weight)

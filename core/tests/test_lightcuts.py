@@ -6,7 +6,8 @@ import pytest
 import mdlc_core as m
 from mdlc_core.bounds import NodeBounds
 from mdlc_core.heap_cut import heap_cuts
-from mdlc_core.light_tree import LUMINANCE, build_light_tree
+from mdlc_core.light_tree import build_light_tree
+from mdlc_core.scene import LUMINANCE
 from mdlc_core.lightcuts import CutSettings, PairBounds, shade_lightcuts
 from mdlc_core.lights import DIRECTIONAL, OMNI, ORIENTED, LightPoints, make_points
 from mdlc_core.shading import ShadingPoints, shading_terms

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import mdlc_core as m
-from mdlc_core.light_tree import LUMINANCE
+from mdlc_core.scene import LUMINANCE
 from mdlc_core.lightcuts import CutSettings
 from mdlc_core.vpl import VPLSettings
 from scenes import corner_scene, many_lights_scene
