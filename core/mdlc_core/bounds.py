@@ -17,18 +17,9 @@ import numpy as np
 
 from .light_tree import LightTree
 from .lights import DIRECTIONAL, ORIENTED
+from .sampling import frames
 
 _BIG = 1e30  # stands for an unbounded factor (a gather point inside a light box)
-
-
-def frames(axis: np.ndarray) -> np.ndarray:
-    """Orthonormal frames (N, 3, 3) whose rows are (t1, t2, axis)."""
-    axis = np.asarray(axis, np.float64)
-    helper = np.where((np.abs(axis[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
-    t1 = np.cross(axis, helper)
-    t1 /= np.maximum(np.linalg.norm(t1, axis=1, keepdims=True), 1e-30)
-    t2 = np.cross(axis, t1)
-    return np.stack([t1, t2, axis], axis=1)
 
 
 def max_cosine(frame: np.ndarray, centre: np.ndarray, half: np.ndarray) -> np.ndarray:

@@ -20,10 +20,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .bounds import NodeBounds, frames
+from .bounds import NodeBounds
 from .light_tree import LightTree
 from .lights import LightPoints
 from .microfacet import max_d, max_k, reflect
+from .sampling import frames
 from .scene import LUMINANCE
 from .shading import ShadingPoints, shading_terms
 from .tracer import Tracer, shadow_rays, surface_steps

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .sampling import (concentric_disk, projected_disk_ball, stable_seed, stratified_square,
-                       uniform_cone)
+                       to_frames, uniform_cone)
 from .scene import LUMINANCE, Light
 
 OMNI, ORIENTED, DIRECTIONAL = 0, 1, 2
@@ -195,11 +195,7 @@ def discretise_light(light: Light, index: int, sampling: LightSampling,
         if half <= 0:
             return make_points(DIRECTIONAL, towards[None], np.zeros(3), rgb, index)
         local = uniform_cone(k, np.cos(half), seed)
-        # Orthonormal frame around `towards`.
-        helper = np.array([1.0, 0, 0]) if abs(towards[0]) < 0.9 else np.array([0, 1.0, 0])
-        t1 = _unit(np.cross(towards, helper))
-        t2 = np.cross(towards, t1)
-        dirs = local[:, :1] * t1 + local[:, 1:2] * t2 + local[:, 2:] * towards
+        dirs = to_frames(local, np.broadcast_to(towards, local.shape))
         # Disc radiance S / (pi sin^2 h) over solid angle 2 pi (1 - cos h), split in k.
         weight = 2.0 / (k * (1.0 + np.cos(half)))
         return make_points(DIRECTIONAL, dirs, np.zeros(3), rgb * weight, index)

@@ -1,4 +1,6 @@
-"""Deterministic point sets on the unit square, disk, sphere and cone.
+"""Deterministic point sets on the unit square, disk, sphere and cone, the
+maps from the unit square to directions, and orthonormal frames to place
+them about an axis.
 
 Every set is reproducible from (count, seed): re-rendering a frame gives the
 same image, and a scene change moves points only where its data changed.
@@ -86,6 +88,40 @@ def uniform_cone(count: int, cos_max: float, seed: int) -> np.ndarray:
     sin_t = np.sqrt(np.maximum(0.0, 1.0 - cos_t * cos_t))
     rr = np.sqrt(np.where(r2 > 0, r2, 1.0))
     return np.stack([d[:, 0] / rr * sin_t, d[:, 1] / rr * sin_t, cos_t], axis=1)
+
+
+def cone_directions(u: np.ndarray, cos_max) -> np.ndarray:
+    """Directions (N, 3) uniform by solid angle in the cone around +Z with
+    half-angle acos(cos_max) (scalar or (N,); -1 is the whole sphere), from
+    points u (N, 2) of the unit square."""
+    z = 1.0 - u[:, 0] * (1.0 - cos_max)
+    r = np.sqrt(np.maximum(0.0, 1.0 - z * z))
+    phi = 2.0 * np.pi * u[:, 1]
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], 1)
+
+
+def cosine_hemisphere(u: np.ndarray) -> np.ndarray:
+    """Cosine-distributed directions (N, 3) about +Z from points u (N, 2)."""
+    r = np.sqrt(u[:, 0])
+    phi = 2.0 * np.pi * u[:, 1]
+    return np.stack([r * np.cos(phi), r * np.sin(phi), np.sqrt(np.maximum(0.0, 1.0 - u[:, 0]))], 1)
+
+
+def frames(axis: np.ndarray) -> np.ndarray:
+    """Orthonormal frames (N, 3, 3) whose rows are (t1, t2, axis) for unit
+    axes (N, 3)."""
+    axis = np.asarray(axis, np.float64)
+    helper = np.where((np.abs(axis[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
+    t1 = np.cross(axis, helper)
+    t1 /= np.maximum(np.linalg.norm(t1, axis=1, keepdims=True), 1e-30)
+    t2 = np.cross(axis, t1)
+    return np.stack([t1, t2, axis], axis=1)
+
+
+def to_frames(local: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """Vectors local (N, 3), given with z along each unit axis (N, 3), in
+    world coordinates (the frames of `frames`)."""
+    return np.einsum("ni,nij->nj", local, frames(axis))
 
 
 def stable_seed(*parts) -> int:

@@ -31,7 +31,7 @@ import numpy as np
 from .geometry import Geometry
 from .lights import DIRECTIONAL, NO_SPOT, OMNI, ORIENTED, LightPoints, make_points
 from .materials import MaterialTable
-from .sampling import rng
+from .sampling import cone_directions, cosine_hemisphere, rng, to_frames
 from .scene import LUMINANCE
 from .shading import spot_attenuation, spread_attenuation
 from .surface import surface_hits
@@ -51,28 +51,6 @@ class VPLSettings:
     bounces: int = 4
     clamp: float = 0.01
     seed: int = 0
-
-
-def _frame_directions(normal: np.ndarray, local: np.ndarray) -> np.ndarray:
-    """Rotate local directions (z up) into frames about unit normals (both (N, 3))."""
-    helper = np.where((np.abs(normal[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
-    t1 = np.cross(normal, helper)
-    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
-    t2 = np.cross(normal, t1)
-    return local[:, :1] * t1 + local[:, 1:2] * t2 + local[:, 2:] * normal
-
-
-def _cosine_hemisphere(u: np.ndarray) -> np.ndarray:
-    r = np.sqrt(u[:, 0])
-    phi = 2.0 * np.pi * u[:, 1]
-    return np.stack([r * np.cos(phi), r * np.sin(phi), np.sqrt(np.maximum(0.0, 1.0 - u[:, 0]))], 1)
-
-
-def _uniform_sphere(u: np.ndarray) -> np.ndarray:
-    z = 1.0 - 2.0 * u[:, 0]
-    r = np.sqrt(np.maximum(0.0, 1.0 - z * z))
-    phi = 2.0 * np.pi * u[:, 1]
-    return np.stack([r * np.cos(phi), r * np.sin(phi), z], 1)
 
 
 def _spot_cones(lights: LightPoints):
@@ -119,11 +97,12 @@ def emit_rays(lights: LightPoints, count: int, centre: np.ndarray, radius: float
     u = gen.random((count, 2))
     kind = lights.kind[li]
     origin = lights.position[li].copy()
-    direction = _uniform_sphere(u)
+    # OMNI: the whole sphere, or a spot's cone (its solid angle is in `power`).
+    direction = cone_directions(u, cone_cos[li])
     oriented = kind == ORIENTED
     if oriented.any():
         n = lights.normal[li[oriented]]
-        direction[oriented] = _frame_directions(n, _cosine_hemisphere(u[oriented]))
+        direction[oriented] = to_frames(cosine_hemisphere(u[oriented]), n)
         tan_h = lights.spread_tan[li[oriented]]
         if np.isfinite(tan_h).any():
             cos_e = np.einsum("ij,ij->i", direction[oriented], n)
@@ -131,13 +110,7 @@ def emit_rays(lights: LightPoints, count: int, centre: np.ndarray, radius: float
                                                  lights.spread_norm[li[oriented]])[:, None]
     spot = (kind == OMNI) & (lights.spot_cos_half[li] > NO_SPOT)
     if spot.any():
-        # Uniform directions in the spot's cone (its solid angle is in `power`).
-        c = cone_cos[li[spot]]
-        z = 1.0 - u[spot, 0] * (1.0 - c)
-        r = np.sqrt(np.maximum(0.0, 1.0 - z * z))
-        phi = 2.0 * np.pi * u[spot, 1]
-        local = np.stack([r * np.cos(phi), r * np.sin(phi), z], 1)
-        direction[spot] = _frame_directions(cone_axis[li[spot]], local)
+        direction[spot] = to_frames(direction[spot], cone_axis[li[spot]])
         local = np.einsum("nij,nj->ni", lights.spot_to_local[li[spot]], direction[spot])
         flux[spot] *= spot_attenuation(local, lights.spot_cos_half[li[spot]],
                                        lights.spot_smooth[li[spot]])[:, None]
@@ -147,7 +120,7 @@ def emit_rays(lights: LightPoints, count: int, centre: np.ndarray, radius: float
         r = np.sqrt(u[sun, 0]) * radius
         phi = 2.0 * np.pi * u[sun, 1]
         disk = np.stack([r * np.cos(phi), r * np.sin(phi), np.full(len(r), 2.0 * radius)], 1)
-        origin[sun] = centre + _frame_directions(towards, disk)
+        origin[sun] = centre + to_frames(disk, towards)
         direction[sun] = -towards
     return origin, direction, flux
 
@@ -188,7 +161,7 @@ def trace_vpls(lights: LightPoints, geometry: Geometry, materials: MaterialTable
         if not alive.any():
             break
         n = sh.normal[alive]
-        direction = _frame_directions(n, _cosine_hemisphere(gen.random((int(alive.sum()), 2))))
+        direction = to_frames(cosine_hemisphere(gen.random((int(alive.sum()), 2))), n)
         origin = offset_origins(sh.position[alive], sh.geometric_normal[alive], direction,
                                 steps[alive])
         flux = flux[alive] * albedo[alive] / survive[alive, None]
