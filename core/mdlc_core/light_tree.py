@@ -64,10 +64,6 @@ class LightTree:
     def __len__(self) -> int:
         return len(self.lum)
 
-    @property
-    def leaves(self) -> int:
-        return int((self.left < 0).sum())
-
 
 def _expand_bits(v: np.ndarray) -> np.ndarray:
     """Spread the low 21 bits of v so two zero bits follow each one."""
