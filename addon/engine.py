@@ -102,6 +102,10 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
                    "Move the camera or hide the object from the camera")
             self.report({"WARNING"}, msg)
             last_render["warnings"].append(msg)
+        nonfinite = passes.nonfinite_warning(stats)
+        if nonfinite:
+            self.report({"WARNING"}, nonfinite)
+            last_render["warnings"].append(nonfinite)
         if stats.dropped_triangles:
             self.report({"INFO"}, f"{stats.dropped_triangles} degenerate triangles "
                                   "(zero area or NaN) were skipped")

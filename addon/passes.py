@@ -29,9 +29,22 @@ def register_passes(engine, scene, view_layer):
             engine.register_pass(scene, view_layer, name, channels, ids, kind)
 
 
+def nonfinite_warning(stats) -> str | None:
+    """The message naming the passes in which the core produced NaN or Inf
+    (RenderStats.nonfinite), None when it produced none."""
+    if not stats.nonfinite:
+        return None
+    names = {field: name for name, *_, field in PASSES}
+    found = ", ".join(f"{names.get(f, f)} ({n:,} values)" for f, n in stats.nonfinite.items())
+    return (f"MDLC produced NaN or Inf in the {found} pass; they are written as 0. "
+            "This is a bug in MDLC: please report it with the scene")
+
+
 def write_passes(result, output):
     """Copy every pass present in the result's first layer from the core's
-    RenderOutput."""
+    RenderOutput. Blender gets finite values only: NaN and Inf become 0 here,
+    after the core has counted them (RenderStats.nonfinite, reported by the
+    engine with nonfinite_warning)."""
     layer = result.layers[0]
     for name, channels, _, _, _, field in PASSES:
         p = layer.passes.find_by_name(name, "") if hasattr(layer.passes, "find_by_name") else None

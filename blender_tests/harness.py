@@ -80,9 +80,11 @@ def read_exr(path) -> dict:
     return out
 
 
-def render_to_passes(scene) -> dict:
+def render_to_passes(scene, check_finite: bool = True) -> dict:
     """Render the scene's current engine to a temporary multilayer EXR and
-    read every pass back."""
+    read every pass back. For MDLC, first assert that its core produced no
+    NaN or Inf (the EXR cannot show them: the add-on writes them as 0),
+    unless check_finite is False (tests of that very report)."""
     scene.render.image_settings.media_type = "MULTI_LAYER_IMAGE"
     scene.render.image_settings.color_depth = "32"
     fd, path = tempfile.mkstemp(suffix=".exr")
@@ -93,9 +95,19 @@ def render_to_passes(scene) -> dict:
         bpy.ops.render.render(write_still=True, scene=scene.name)
         if os.path.getsize(path) == 0:
             raise RuntimeError("the render wrote no image")
+        if scene.render.engine == "MDLC" and check_finite:
+            assert_core_finite()
         return read_exr(path)
     finally:
         os.remove(path)
+
+
+def assert_core_finite():
+    """The last MDLC render's core output had no NaN or Inf in any pass."""
+    from addon import engine
+    stats = engine.last_render["stats"]
+    assert stats is not None, f"MDLC did not finish: {engine.last_render['error']}"
+    assert not stats.nonfinite, f"the core produced NaN or Inf: {stats.nonfinite}"
 
 
 def render_mdlc(scene, eye_samples=16, **settings) -> dict:
@@ -143,6 +155,13 @@ def relative_error(ours: np.ndarray, ref: np.ndarray, floor: float = 0.01,
     spans less than that ratio (brightest / darkest): away from silhouettes
     against black and from the edges of light sources, which need far more
     pixel samples than the rest of the image to converge in either engine."""
+    return float(np.mean(np.abs(pixel_errors(ours, ref, floor, edge_contrast))))
+
+
+def pixel_errors(ours: np.ndarray, ref: np.ndarray, floor: float = 0.01,
+                 edge_contrast: float | None = None) -> np.ndarray:
+    """The signed relative errors (ours - ref) / ref of the pixels
+    relative_error averages (a flat array)."""
     a = ours[..., :3].astype(np.float64).mean(axis=-1)
     b = ref[..., :3].astype(np.float64).mean(axis=-1)
     mask = b > floor * b.mean()
@@ -153,7 +172,7 @@ def relative_error(ours: np.ndarray, ref: np.ndarray, floor: float = 0.01,
         mask &= contrast < edge_contrast
     if not mask.any():
         raise ValueError("reference image is black")
-    return float(np.mean(np.abs(a[mask] - b[mask]) / b[mask]))
+    return (a[mask] - b[mask]) / b[mask]
 
 
 def diffuse_materials(scene=None, specular=0.0):

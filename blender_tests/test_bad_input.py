@@ -1,12 +1,12 @@
 """Bad scenes give a clear message or a correct image: never a crash, a
 hang, NaN/Inf, or a silent black frame."""
-import time
-
 import numpy as np
 import pytest
 
 import bpy
 import harness
+import mdlc_core
+from mdlc_core import parallel
 from addon import engine as mdlc_engine
 
 
@@ -108,20 +108,61 @@ def test_extreme_resolutions(scene, res):
     assert r.resolution_x == max(4, res[0])
 
 
-def test_cancel_stops_promptly(scene, monkeypatch):
-    """A render that would take minutes stops within seconds of test_break."""
+def test_cancel_stops_after_the_bands_in_flight(scene, monkeypatch):
+    """What cancel promises: once test_break says stop, only the bands
+    already queued or running finish (at most one per thread and one
+    queued), the result is discarded and the render reports it was
+    cancelled; counted in bands, not seconds."""
     scene.render.resolution_x, scene.render.resolution_y = 640, 360
-    calls = {"n": 0}
+    log = {"checks": 0, "started": 0, "bands": 0}
+    band, bands = mdlc_core.Renderer._band, mdlc_core.Renderer._bands
 
     def should_stop(self):  # as if the user pressed Esc after two bands
-        calls["n"] += 1
-        return calls["n"] > 2
+        log["checks"] += 1
+        return log["checks"] > 2
+
+    def counted_band(self, px, py):
+        log["started"] += 1
+        return band(self, px, py)
+
+    def counted_bands(self, pixels):
+        out = bands(self, pixels)
+        log["bands"] = len(out)
+        return out
 
     monkeypatch.setattr(mdlc_engine.MDLCRenderEngine, "should_stop", should_stop)
+    monkeypatch.setattr(mdlc_core.Renderer, "_band", counted_band)
+    monkeypatch.setattr(mdlc_core.Renderer, "_bands", counted_bands)
     scene.render.engine = "MDLC"
     scene.mdlc.eye_samples = 256
-    t0 = time.perf_counter()
     bpy.ops.render.render()
-    assert time.perf_counter() - t0 < 20
     assert mdlc_engine.last_render["error"] == "cancelled"
-    assert calls["n"] == 3
+    assert log["checks"] == 3
+    in_flight = parallel.THREADS + 1
+    # Each of the 3 checks follows at least one finished band and at most
+    # `in_flight`; after the last one only the bands in flight finish.
+    assert 3 <= log["started"] <= 4 * in_flight
+    assert log["bands"] > 10 * log["started"]  # most of the image was never rendered
+
+
+def test_nan_from_the_core_is_reported(scene, monkeypatch):
+    """A NaN the core produces (here injected into one pixel's radiance) is
+    counted in the statistics and named in a warning; Blender gets 0 there,
+    and the harness check every other test relies on catches it."""
+    band = mdlc_core.Renderer._band
+
+    def poisoned(self, px, py):
+        out = band(self, px, py)
+        if len(px) and px[0] == 0 and py[0] == 0:
+            out["rgb"][0] = np.nan
+        return out
+
+    monkeypatch.setattr(mdlc_core.Renderer, "_band", poisoned)
+    scene.render.engine = "MDLC"
+    scene.mdlc.eye_samples = 1
+    p = harness.render_to_passes(scene, check_finite=False)
+    assert mdlc_engine.last_render["stats"].nonfinite == {"combined": 3}
+    assert "NaN or Inf in the Combined (3 values) pass" in messages()
+    assert np.isfinite(p["Combined"]).all() and (p["Combined"][0, 0, :3] == 0).all()
+    with pytest.raises(AssertionError, match="NaN or Inf"):
+        harness.assert_core_finite()

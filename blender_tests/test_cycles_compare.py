@@ -241,3 +241,26 @@ def test_mirror_and_glass(scene):
     print(f"\nmirror and glass: MDLC vs Cycles {100 * err:.2f}% away from edges")
     assert err < 0.02
     assert ours[..., :3].sum() / ref[..., :3].sum() == pytest.approx(1.0, abs=0.01)
+
+
+@pytest.mark.parametrize("smooth", [True, False], ids=["smooth", "flat"])
+def test_suzannes_lit_at_grazing_angles(smooth):
+    """Coarse meshes lit at grazing angles (scenes/suzannes.py): smooth
+    shading needs Cycles' shadow-terminator offset (without it 2% of the
+    pixels, under the brows and on faces turned from the light, came out
+    half as bright: mean 4.2%, p99 84% at 160x120), flat shading each
+    triangle's own normal (with Blender's polygon normals of non-planar
+    quads, whole facets were off: mean 3.4%, p99 43%). Both sides of the
+    promise: no share of pixels much darker or much brighter than Cycles."""
+    import suzannes
+    scene = suzannes.build(harness.factory_scene(), smooth=smooth,
+                           light_radius=0.1 if smooth else 0.0, resolution=(80, 60))
+    ours = harness.render_mdlc(scene, eye_samples=256)["Combined"]
+    ref = harness.render_cycles(scene, 1024, seed=0)["Combined"]
+    rel = harness.pixel_errors(ours, ref)
+    mean, p99 = np.abs(rel).mean(), np.quantile(np.abs(rel), 0.99)
+    print(f"\nsuzannes {'smooth' if smooth else 'flat'}: mean {100 * mean:.2f}%, "
+          f"p99 {100 * p99:.1f}%, darker by 40%: {100 * (rel < -0.4).mean():.2f}% of pixels, "
+          f"brighter by 40%: {100 * (rel > 0.4).mean():.2f}%")
+    assert mean < 0.02 and p99 < 0.2
+    assert (rel < -0.4).mean() < 0.005 and (rel > 0.4).mean() < 0.005

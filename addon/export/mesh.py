@@ -33,9 +33,23 @@ def _corner_tris(me, nt: int) -> np.ndarray:
     return _get(tris, "loops", nt, np.int32, 3)
 
 
+def _flat_normals(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Unit normals (K, 3) of triangles (K, 3) from their corners' winding
+    (zero for degenerate ones, which the core drops)."""
+    p = positions[triangles].astype(np.float64)
+    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    return (n / np.where(length > 0, length, 1.0)).astype(np.float32)
+
+
 def export_mesh(me, name: str) -> Mesh | None:
     """Triangulate through loop_triangles; corner normals and the active
-    render UV map per triangle corner; material_index per triangle."""
+    render UV map per triangle corner; material_index per triangle.
+
+    Triangles of flat-shaded faces (the `sharp_face` attribute) get their
+    own facet normal at every corner, as Cycles shades them: Blender's
+    corner normals hold the polygon's normal there, which differs from
+    each triangle's when a quad is not planar."""
     nv = len(me.vertices)
     if nv == 0 or len(me.polygons) == 0:
         return None  # nothing to render (empty mesh, or only edges and points)
@@ -54,10 +68,18 @@ def export_mesh(me, name: str) -> Mesh | None:
     triangles = np.take(corner_vert, corner_of_tri)
     normals = _get(me.corner_normals, "vector", len(me.corner_normals), np.float32, 3)
     corner_normals = np.take(normals, corner_of_tri, axis=0)
+    tri_poly = None
+    sharp = me.attributes.get("sharp_face")
+    if sharp is not None and sharp.domain == "FACE":
+        tri_poly = _get(me.loop_triangle_polygons, "value", nt, np.int32)
+        flat = np.take(_get(sharp.data, "value", len(me.polygons), bool), tri_poly)
+        if flat.any():
+            corner_normals[flat] = _flat_normals(positions, triangles[flat])[:, None, :]
     slots = np.zeros(nt, np.int32)
     mat_attr = me.attributes.get("material_index")
     if mat_attr is not None and mat_attr.domain == "FACE":
-        tri_poly = _get(me.loop_triangle_polygons, "value", nt, np.int32)
+        if tri_poly is None:
+            tri_poly = _get(me.loop_triangle_polygons, "value", nt, np.int32)
         face_mat = _get(mat_attr.data, "value", len(me.polygons), np.int32)
         slots = np.take(face_mat, tri_poly)
     uvs = None

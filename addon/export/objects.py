@@ -105,14 +105,15 @@ def export_scene(depsgraph, timings: dict | None = None):
                 t_mesh += time.perf_counter() - tm
                 info = shared[key] = (mesh_index, _slot_materials(ob, materials, mesh_index),
                                       ob.name, bool(ob.visible_camera),
-                                      bool(ob.visible_shadow), bool(ob.is_holdout))
+                                      bool(ob.visible_shadow), bool(ob.is_holdout),
+                                      float(ob.shadow_terminator_geometry_offset))
             if info[0] < 0:
                 continue
-            mesh_index, slots, name, camera_ray, shadow_ray, holdout = info
+            mesh_index, slots, name, camera_ray, shadow_ray, holdout, terminator = info
             scene.instances.append(Instance(
                 mesh=mesh_index, matrix=np.array(inst.matrix_world, np.float64),
                 materials=slots, name=name, visible_camera=camera_ray,
-                visible_shadow=shadow_ray, holdout=holdout))
+                visible_shadow=shadow_ray, holdout=holdout, shadow_terminator=terminator))
         elif kind == "LIGHT":
             light = export_light(ob, inst.matrix_world, report)
             if light is not None:

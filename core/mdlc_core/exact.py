@@ -7,7 +7,8 @@ import numpy as np
 
 from .lights import LightPoints
 from .shading import ShadingPoints, shading_terms
-from .tracer import Tracer, shadow_rays, surface_steps
+from .shadow import shadow_rays
+from .tracer import Tracer, surface_steps
 
 PAIRS_PER_BLOCK = 1 << 18
 
@@ -43,8 +44,8 @@ def shade_exact(points: ShadingPoints, lights: LightPoints,
             continue
         j = a + gi
         rays += np.bincount(j, minlength=n)
-        origins, wl, tmax = shadow_rays(points.position[j], points.geometric_normal[j],
-                                        steps[j], w[gi, li], dist[gi, li], lights.position[li])
+        origins, wl, tmax = shadow_rays(points, j, steps[j], w[gi, li], dist[gi, li],
+                                        lights.position[li])
         blocked = tracer.occluded(origins, wl, tmax, points.time[j])
         t[gi[blocked], li[blocked]] = 0.0
         for lobe in range(points.lobes):

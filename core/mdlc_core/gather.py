@@ -37,7 +37,9 @@ class EyeSamples:
     geometric_normal (facing the eye), albedo (the diffuse lobe's
     reflectance), specular_f0, specular_white, alpha (the specular lobe's
     weights and GGX roughness, materials.SurfaceLobes), emission (radiance the
-    surface emits towards the eye), depth (view-axis distance), holdout (bool).
+    surface emits towards the eye), depth (view-axis distance), holdout (bool),
+    terminator and terminator_cutoff (the shadow-terminator offset of the
+    hit and its cutoff, surface.SurfaceHits).
     Rays that met mirrors or glass continue: origin, direction, t, hit and
     the hit attributes are of the last segment, throughput (N, 3) the
     reflectances met on the way; covered (the first ray hit something),
@@ -65,6 +67,8 @@ class EyeSamples:
     backface: np.ndarray
     pass_normal: np.ndarray
     pass_albedo: np.ndarray
+    terminator: np.ndarray
+    terminator_cutoff: np.ndarray
 
 
 def _shifted_pattern(px: np.ndarray, py: np.ndarray, spp: int, seed: int,
@@ -154,7 +158,8 @@ def trace_eye_samples(camera: CameraModel, geometry: Geometry, materials: Materi
                       position=f.position, normal=f.normal, geometric_normal=f.gnormal,
                       albedo=f.albedo, specular_f0=f.f0, specular_white=f.white, alpha=f.alpha,
                       emission=f.emission, depth=depth, holdout=holdout, backface=backface,
-                      pass_normal=first_normal, pass_albedo=first_albedo)
+                      pass_normal=first_normal, pass_albedo=first_albedo,
+                      terminator=f.terminator, terminator_cutoff=f.cutoff)
 
 
 class _Hits:
@@ -172,6 +177,8 @@ class _Hits:
         self.emission = np.zeros((n, 3))
         self.material = np.full(n, -1, np.int64)
         self.back = np.zeros(n, bool)
+        self.terminator = np.zeros((n, 3))
+        self.cutoff = np.zeros(n)
 
     def shade(self, geometry, materials, rows, o, d, tri, t, u, v):
         """Fill `rows` (ray indices) from their hits: o, d, tri (all >= 0),
@@ -188,6 +195,7 @@ class _Hits:
         self.emission[rows] = materials.emitted(sh.material)
         self.material[rows] = sh.material
         self.back[rows] = sh.back
+        self.terminator[rows], self.cutoff[rows] = sh.terminator, sh.terminator_cutoff
 
 
 def _follow_specular(geometry, materials, tracer, f: _Hits, o, d, t, hit, throughput, time,

@@ -1,9 +1,11 @@
 """Pixel reconstruction filter with Cycles' shapes (intern/cycles/scene/film.cpp).
 
 Cycles importance-samples its filter; we use filter-weighted stratified
-samples over the whole footprint instead (same expected pixel value, far
-less noise on silhouettes, whose faint filter tails importance sampling
-rarely reaches). The 2-D filter is separable, f(x) f(y), as in Cycles.
+samples over the whole footprint instead. The expected pixel value is the
+same, but for Blackman-Harris only about a quarter of the samples' weight
+is effective ((mean f)^2 / mean f^2 per axis, squared), so edges are
+noisier than Cycles' at equal samples. The 2-D filter is separable,
+f(x) f(y), as in Cycles.
 """
 from __future__ import annotations
 

@@ -37,7 +37,8 @@ from .microfacet import max_d, max_k
 from .sampling import frames
 from .scene import LUMINANCE
 from .shading import ShadingPoints, shading_terms
-from .tracer import Tracer, shadow_rays, surface_steps
+from .shadow import shadow_rays
+from .tracer import Tracer, surface_steps
 
 
 @dataclass
@@ -94,8 +95,8 @@ class PairTerms:
         if len(lit):
             j = g[lit]
             pts = self.points
-            o, wl, tmax = shadow_rays(pts.position[j], pts.geometric_normal[j], self.steps[j],
-                                      w[lit], dist[lit], self.lights.position[light[lit]])
+            o, wl, tmax = shadow_rays(pts, j, self.steps[j], w[lit], dist[lit],
+                                      self.lights.position[light[lit]])
             u[lit[self.tracer.occluded(o, wl, tmax, pts.time[j])]] = 0.0
         return u, traced
 

@@ -49,8 +49,11 @@ def shading_points(s: EyeSamples, lit: np.ndarray, rep_set: np.ndarray) -> Shadi
         coefficient = np.stack([diffuse, weight * s.specular_f0[lit], white], axis=1)
     else:
         coefficient = diffuse[:, None, :]
+    smooth = (s.terminator_cutoff[lit] > 0) & s.terminator[lit].any(axis=1)
     return ShadingPoints(s.position[lit], s.normal[lit], s.geometric_normal[lit],
-                         -s.direction[lit], s.alpha[lit], coefficient, rep_set, s.time[lit])
+                         -s.direction[lit], s.alpha[lit], coefficient, rep_set, s.time[lit],
+                         s.terminator[lit] if smooth.any() else None,
+                         s.terminator_cutoff[lit] if smooth.any() else None)
 
 
 def sum_by(index: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
@@ -121,6 +124,11 @@ class RenderStats:
     """Thread time summed over bands: eye rays and shading ("eye"), gather
     trees ("gather_trees"), the sum over pairs, exact or by cuts ("lights_sum")."""
     camera_inside: bool = False
+    nonfinite: dict = field(default_factory=dict)
+    """Non-finite values (NaN or Inf) the core produced, per RenderOutput
+    pass ("combined", "depth", ...), only for passes that have any. The
+    passes keep them: a caller that must hand finite values on (Blender)
+    sanitises after reading this count, and tests assert it is empty."""
 
     def per_pixel(self, count: int) -> float:
         return count / max(1, self.pixels)
@@ -142,7 +150,8 @@ class RenderStats:
                 f"{self.per_pixel(self.gather_points):.1f} gather points, "
                 f"{self.pairs_per_pixel:,.0f} pairs, cut {self.cut_per_pixel:.1f} "
                 f"({self.max_cut} max), {self.per_pixel(self.shadow_rays):.1f} shadow rays "
-                f"per pixel; {self.shadow_rays / 1e6:.2f} M shadow rays, {total:.2f} s")
+                f"per pixel; {self.shadow_rays / 1e6:.2f} M shadow rays, {total:.2f} s"
+                + "".join(f"; {n:,} NaN/Inf in {name}" for name, n in self.nonfinite.items()))
 
 
 @dataclass
@@ -397,10 +406,13 @@ class Renderer:
                 sl = slice(a, b)
                 for key, arr in flat.items():
                     arr[sl] = res[key]
+                    _count_nonfinite(self.stats, PASS_OF[key], arr[sl])
                 cov = res["coverage"][:, 0]
                 cover = cov if self.scene.film_transparent else 1.0 - res["holdout"][:, 0]
                 alpha[sl] = np.round(cover, 6)  # weights sum to 1 only up to rounding
                 depth[sl] = res["depth"]
+                _count_nonfinite(self.stats, "combined", alpha[sl])
+                _count_nonfinite(self.stats, "depth", depth[sl])
                 self.stats.pixels += b - a
                 self.stats.gather_points += int(res["gathers"].sum())
                 self.stats.eye_rays += res["eye_rays"]
@@ -422,6 +434,18 @@ class Renderer:
         self.stats.camera_inside = hits > 0 and back > 0.95 * self.stats.eye_rays
         self.stats.seconds["shade"] = time.perf_counter() - t0
         return out
+
+
+#: The RenderOutput pass each of render()'s per-band arrays is part of.
+PASS_OF = dict(rgb="combined", normal="normal", albedo="diffuse_color", cut="cut_size",
+               gathers="gather_points", rays="shadow_rays", bound="error_bound")
+
+
+def _count_nonfinite(stats: RenderStats, name: str, values: np.ndarray) -> None:
+    """Add the NaN and Inf among `values` (part of pass `name`) to stats.nonfinite."""
+    bad = values.size - int(np.count_nonzero(np.isfinite(values)))
+    if bad:
+        stats.nonfinite[name] = stats.nonfinite.get(name, 0) + bad
 
 
 def render(scene: Scene, settings: RenderSettings | None = None, on_band=None,

@@ -48,6 +48,9 @@ class Instance:
     materials: (S,) int32 global material ids, one per material slot.
     visible_camera / visible_shadow: Blender's ray-visibility flags.
     holdout: eye rays hitting it give zero colour and zero alpha.
+    shadow_terminator: Cycles' Shadow Terminator Geometry Offset (0: off),
+    how far towards the light's horizon shadow rays of smooth-shaded
+    triangles start from the round surface their normals describe.
     motion: (T, 4, 4) the transform at each of the scene's time instants,
     None for an instance that does not move (then `matrix` holds always).
     """
@@ -58,6 +61,7 @@ class Instance:
     visible_camera: bool = True
     visible_shadow: bool = True
     holdout: bool = False
+    shadow_terminator: float = 0.1
     motion: np.ndarray | None = None
 
 

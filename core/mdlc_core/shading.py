@@ -30,7 +30,9 @@ class ShadingPoints:
     roughness; coefficient (P, L, 3) RGB weight of each lobe's term: L = 1
     (diffuse only) or 3 (diffuse, specular F0, specular white); rep_set (P,)
     which of the light tree's representative sets each point uses; time
-    (P,) its time instant (shadow rays are traced then)."""
+    (P,) its time instant (shadow rays are traced then); terminator (P, 3)
+    and terminator_cutoff (P,): where shadow rays of smooth-shaded surfaces
+    start near the terminator (shadow.py; None: flat, no offset)."""
     position: np.ndarray
     normal: np.ndarray
     geometric_normal: np.ndarray
@@ -39,6 +41,8 @@ class ShadingPoints:
     coefficient: np.ndarray
     rep_set: np.ndarray | None = None
     time: np.ndarray | None = None
+    terminator: np.ndarray | None = None
+    terminator_cutoff: np.ndarray | None = None
 
     def __post_init__(self):
         if self.rep_set is None:
@@ -50,9 +54,12 @@ class ShadingPoints:
         return len(self.position)
 
     def subset(self, idx: np.ndarray) -> "ShadingPoints":
+        smooth = self.terminator is not None
         return ShadingPoints(self.position[idx], self.normal[idx], self.geometric_normal[idx],
                              self.wo[idx], self.alpha[idx], self.coefficient[idx],
-                             self.rep_set[idx], self.time[idx])
+                             self.rep_set[idx], self.time[idx],
+                             self.terminator[idx] if smooth else None,
+                             self.terminator_cutoff[idx] if smooth else None)
 
     @property
     def lobes(self) -> int:

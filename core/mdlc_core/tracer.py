@@ -6,6 +6,8 @@ surfaces with `offset_origins`.
 """
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 from embreex import mesh_construction, rtcore_scene
 
@@ -31,23 +33,6 @@ def offset_origins(points: np.ndarray, geometric_normals: np.ndarray,
         steps = surface_steps(points, geometric_normals)
     side = np.einsum("ij,ij->i", geometric_normals, directions) >= 0.0
     return np.where(side[:, None], points + steps, points - steps)
-
-
-def shadow_rays(position, geometric_normal, steps, w, dist, target):
-    """Shadow rays (origins, unit directions, tmax) for pairs: off the gather
-    point's surface, aimed from there at the light point (a parallel shift
-    could graze past a light point that sits just off an emitting surface),
-    stopping just short of it. Directional lights (dist = inf) keep w."""
-    origins = offset_origins(position, geometric_normal, w, steps)
-    positional = np.isfinite(dist)
-    if positional.any():
-        v = target[positional] - origins[positional]
-        d = np.linalg.norm(v, axis=1)
-        w = w.copy()
-        dist = dist.copy()
-        w[positional] = v / np.maximum(d, 1e-30)[:, None]
-        dist[positional] = d
-    return origins, w, dist * (1.0 - 1e-6) - 1e-6
 
 
 class _EmbreeScene:
@@ -149,7 +134,8 @@ class Tracer:
     (T,) the time instant a triangle exists at (-1: always; None: a still
     scene). When the masks agree, one set of Embree scenes serves both.
     Queries take `time` (N,), the time instant of each ray, which only
-    matters when something moves.
+    matters when something moves. The ray counters (camera_rays,
+    shadow_rays, light_rays) are safe to update from several threads.
     """
 
     def __init__(self, vertices, triangles, camera_mask, shadow_mask, tri_time=None):
@@ -164,6 +150,11 @@ class Tracer:
         self.shadow_rays = 0
         self.camera_rays = 0
         self.light_rays = 0
+        self._count_lock = threading.Lock()  # bands trace from several threads
+
+    def _count(self, kind: str, n: int) -> None:
+        with self._count_lock:
+            setattr(self, kind, getattr(self, kind) + n)
 
     @staticmethod
     def _prepare(o, d, tmax):
@@ -177,16 +168,16 @@ class Tracer:
     def intersect(self, origins, directions, tmax, time=None):
         """Closest camera-visible hit: (triangle id or -1, t, u, v), where the
         hit point is (1 - u - v) v0 + u v1 + v v2."""
-        self.camera_rays += len(origins)
+        self._count("camera_rays", len(origins))
         return self.camera.intersect(*self._prepare(origins, directions, tmax), time)
 
     def intersect_light(self, origins, directions, tmax, time=None):
         """Closest hit among shadow-casting triangles, for rays traced from
         lights (VPL paths): what blocks light is also what reflects it."""
-        self.light_rays += len(origins)
+        self._count("light_rays", len(origins))
         return self.shadow.intersect(*self._prepare(origins, directions, tmax), time)
 
     def occluded(self, origins, directions, tmax, time=None):
         """True where a shadow-casting triangle lies within (0, tmax)."""
-        self.shadow_rays += len(origins)
+        self._count("shadow_rays", len(origins))
         return self.shadow.occluded(*self._prepare(origins, directions, tmax), time)
