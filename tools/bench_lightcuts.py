@@ -32,7 +32,7 @@ from mdlc_core.scene import LUMINANCE  # noqa: E402
 from mdlc_core.vpl import VPLSettings  # noqa: E402
 from scenes import many_lights_scene  # noqa: E402
 
-EPS = 0.02
+EPS = CutSettings().error_ratio
 
 
 def errors(a, b, floor=1e-3):
@@ -135,7 +135,10 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)
     q = args.quick
-    print(f"error_ratio {EPS}, max_cut 1000, floor 1e-3, {m.parallel.THREADS} threads\n")
+    c = CutSettings()
+    print(f"error_ratio {c.error_ratio}, max_cut {c.max_cut} pairs per gather point, floor "
+          f"{c.floor}, {m.parallel.THREADS} threads; the rounds-against-heap line at "
+          f"max_cut 1000\n")
     print("| scene | light points | VPLs | pixels x spp | avg cut | max cut | err p50 | err p99 | "
           "pixels <= 2x ratio | lightcuts s | exact s | speed-up | rays / lightcut time |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")

@@ -9,7 +9,7 @@ quick="${1:-}"
 {
     echo "# Benchmarks"
     echo
-    echo "Written by \`tools/benchmarks.sh $quick\` on $(date -u +%Y-%m-%d), $(nproc) cores,"
+    echo "Written by \`tools/benchmarks.sh $quick\` at commit $(python "$REPO/tools/provenance.py") on $(date -u +%Y-%m-%d), $(nproc) cores,"
     echo "$(python -c 'import platform; print(platform.processor() or platform.machine())')."
     echo
     echo "## Lightcuts against the exact sum over the same light points"
@@ -37,7 +37,7 @@ mdlc="$REPO/docs/mdlc.md"
 {
     echo "# Multidimensional lightcuts: accuracy and scaling"
     echo
-    echo "Written by \`tools/benchmarks.sh $quick\` on $(date -u +%Y-%m-%d), $(nproc) cores"
+    echo "Written by \`tools/benchmarks.sh $quick\` at commit $(python "$REPO/tools/provenance.py") on $(date -u +%Y-%m-%d), $(nproc) cores"
     echo "(\`tools/bench_mdlc.py\`; the method is described in docs/architecture.md)."
     echo
     python "$REPO/tools/bench_mdlc.py" $quick

@@ -27,6 +27,7 @@ import numpy as np  # noqa: E402
 
 import bpy  # noqa: E402
 import harness  # noqa: E402
+import provenance  # noqa: E402
 
 BOUNCES = 2
 
@@ -136,7 +137,8 @@ def main(argv=None):
     images = os.path.join(REPO, "docs", "images")
     os.makedirs(images, exist_ok=True)
     lines = ["# Speed against accuracy", "",
-             f"Written by `tools/speed_accuracy.sh{' --quick' if args.quick else ''}` on "
+             f"Written by `tools/speed_accuracy.sh{' --quick' if args.quick else ''}` at commit "
+             f"{provenance.commit()} on "
              f"{time.strftime('%Y-%m-%d', time.gmtime())}, {os.cpu_count()} cores, "
              f"{res[0]}x{res[1]} pixels. Both engines: diffuse materials, {BOUNCES} diffuse "
              "bounces, no caustics. Error: mean absolute relative error against Cycles at the "

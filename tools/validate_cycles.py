@@ -24,6 +24,8 @@ import numpy as np  # noqa: E402
 import bpy  # noqa: E402
 import harness  # noqa: E402
 import showcase  # noqa: E402
+import suzannes  # noqa: E402
+import provenance  # noqa: E402
 
 
 def picture(path, ours, ref):
@@ -59,6 +61,8 @@ def scenes(res):
         return scene
     yield "environment map (forest.exr)", environment
     yield "environment map, indirect", environment, 4
+    yield "five Suzannes at grazing light (smooth)", lambda: suzannes.build(
+        harness.factory_scene(), resolution=res)
     yield "Cornell box (USD), indirect", lambda: harness.open_cornell_usd((64, 64)), 4
     yield "Cornell box (OBJ), indirect", lambda: harness.open_cornell_obj((64, 64)), 4
     for name in ("gltfio_04_lights", "appleseed_duplis_06_dupli_lights",
@@ -121,7 +125,7 @@ def main():
               f"{convergence[-1][2]:6.1f} s", flush=True)
     w, h = args.resolution
     lines = ["# Validation against Cycles", "",
-             f"Written by `tools/validate_cycles.py` ({w}x{h} px, Cornell boxes 64x64; MDLC "
+             f"Written by `tools/validate_cycles.py` at commit {provenance.commit()} ({w}x{h} px, Cornell boxes 64x64; MDLC "
              f"method {args.method}, {args.mdlc_spp} samples/pixel, {args.indirect_paths} "
              f"indirect paths where indirect; Cycles {args.cycles_spp} samples/pixel, CPU, "
              "same Blackman-Harris 1.5 px filter, black world unless lit by one).",

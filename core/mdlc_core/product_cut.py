@@ -63,6 +63,9 @@ class CutSettings:
 
 
 
+BEST_FIRST = 0.125  # a round splits the pairs within this factor of the group's largest bound
+
+
 @dataclass
 class CutResult:
     """Per group (G,): radiance (G, 3); cut_size, pairs in its cut;
@@ -231,8 +234,17 @@ def shade_cuts(points: ShadingPoints, gather: GatherTree, floor: np.ndarray,
             group = gather.group_of(gn)
             split = b > threshold()[group]
             split &= cut[group] < max_cut
+            # Nearly best-first, as the strict heap: a round splits only the
+            # pairs within BEST_FIRST of their group's largest bound; the
+            # others wait in the working set for a later round.
+            top = np.zeros(groups)
+            np.maximum.at(top, group[split], b[split])
+            waiting = split & (b < BEST_FIRST * top[group])
+            split &= ~waiting
             split = _limit_to_room(split, group, b, max_cut - cut)
-            parked.append((gn[~split], ln[~split], u[~split], b[~split]))
+            rest = ~split & ~waiting
+            parked.append((gn[rest], ln[rest], u[rest], b[rest]))
+            wait = (gn[waiting], ln[waiting], u[waiting], b[waiting])
             gn, ln, u, group = gn[split], ln[split], u[split], group[split]
             if len(gn) == 0:
                 break
@@ -260,7 +272,9 @@ def shade_cuts(points: ShadingPoints, gather: GatherTree, floor: np.ndarray,
             u = np.concatenate([u, u_new])
             keep = inexact(gn, ln)  # exact pairs leave the working set
             gn, ln, u = gn[keep], ln[keep], u[keep]
-            b = bound(gn, ln)
+            b = np.concatenate([bound(gn, ln), wait[3]])
+            gn, ln = np.concatenate([gn, wait[0]]), np.concatenate([ln, wait[1]])
+            u = np.concatenate([u, wait[2]])
         if not parked:
             break
         # Estimates moved since some pairs were parked: check them again.

@@ -5,6 +5,7 @@ import pytest
 
 import mdlc_core as m
 from mdlc_core.bounds import NodeBounds
+from mdlc_core.exact import shade_exact
 from mdlc_core.gather_tree import point_trees
 from mdlc_core.heap_cut import heap_cuts
 from mdlc_core.light_tree import build_light_tree
@@ -12,6 +13,7 @@ from mdlc_core.scene import LUMINANCE
 from mdlc_core.product_cut import CutSettings, PairBounds, shade_lightcuts
 from mdlc_core.lights import DIRECTIONAL, OMNI, ORIENTED, LightPoints, make_points
 from mdlc_core.shading import ShadingPoints, shading_terms
+from checks import assert_within_bound, luminance, relative_errors, render_pair
 from scenes import floor_scene, many_lights_scene, translate
 
 BUILDERS = ["agglomerative", "morton"]
@@ -121,20 +123,8 @@ def test_bounds_hold_for_every_light_of_a_node(glossy):
     assert checked > 5000
 
 
-def render_pair(scene, spp, method="LIGHTCUTS", **cut):
-    """(cut, exact) RenderOutputs of the same scene and light points."""
-    out = []
-    for method in (method, "EXACT"):
-        settings = m.RenderSettings(method=method, eye_samples=spp, cut=CutSettings(**cut),
-                                    exact_below=0)
-        out.append(m.render(scene, settings))
-    return out
-
-
 def pixel_errors(a, b, floor=1e-3):
-    la, lb = a.combined[..., :3] @ LUMINANCE, b.combined[..., :3] @ LUMINANCE
-    keep = lb > floor
-    return np.abs(la - lb)[keep] / lb[keep]
+    return relative_errors(a, b, floor)
 
 
 # Largest share of a pixel's gather-light pairs its cut may hold.
@@ -149,23 +139,22 @@ def test_cut_within_twice_the_error_ratio(method, count, glossy, size, spp):
     """The acceptance criterion: 99% of pixels within 2 x error_ratio of the
     exact sum; cuts a small share of the pairs."""
     scene = many_lights_scene(count, *size, glossy=glossy)
-    cuts, exact = render_pair(scene, spp, method)
+    cuts, exact = render_pair(scene, method, spp)
     err = pixel_errors(cuts, exact)
     assert len(err) > 0.9 * size[0] * size[1]
     assert np.quantile(err, 0.99) <= 2 * 0.02
     assert np.isfinite(cuts.combined).all()
     share = cuts.stats.cut_per_pixel / cuts.stats.pairs_per_pixel
     assert share < PAIR_SHARE[method, count] * (1.5 if glossy else 1.0)
-    # The Error Bound pass bounds the actual error everywhere.
-    la, lb = cuts.combined[..., :3] @ LUMINANCE, exact.combined[..., :3] @ LUMINANCE
-    assert (np.abs(la - lb) <= cuts.error_bound[..., 0] * la * 1.001 + 1e-6).all()
+    assert_within_bound(cuts, exact)  # the Error Bound pass bounds the actual error
 
 
 def test_max_cut_and_floor():
     scene = many_lights_scene(1000, 16, 12)
     small = m.render(scene, m.RenderSettings(eye_samples=2, cut=CutSettings(max_cut=8)))
-    assert small.stats.max_cut <= 8 and small.cut_size.max() <= 8
-    assert np.isfinite(small.combined).all()
+    # Every pixel needs more than 8 pairs: every cut stops at exactly 8.
+    assert small.stats.max_cut == 8 and (small.cut_size == 8).all()
+    assert np.isfinite(small.combined).all() and not small.stats.nonfinite
     # A floor above every pixel's brightness makes the criterion absolute:
     # cuts shrink, and a zero floor refines dark pixels further.
     high = m.render(scene, m.RenderSettings(eye_samples=2, cut=CutSettings(floor=10.0)))
@@ -176,7 +165,7 @@ def test_max_cut_and_floor():
 
 def test_rounds_against_strict_heap():
     """Round-based refinement against the strict max-heap order: similar
-    cuts (within 10% on average) and errors."""
+    cuts (within 10% on average), and both as accurate at every point."""
     scene = many_lights_scene(2000, 8, 6)
     r = m.Renderer(scene, m.RenderSettings(method="LIGHTCUTS"))
     rng = np.random.default_rng(0)
@@ -191,22 +180,29 @@ def test_rounds_against_strict_heap():
                             which)
     ratio = rounds.cut_size[which].mean() / sizes.mean()
     assert 0.95 < ratio < 1.1
+    exact = shade_exact(points.subset(which), r.lights, r.tracer)[0] @ LUMINANCE
     lum_r, lum_h = rounds.radiance[which] @ LUMINANCE, heap @ LUMINANCE
-    assert np.abs(lum_r - lum_h).max() <= 0.05 * lum_h.max()
+    assert (exact > 0).all()
+    # Per point, on both sides: the rounds' cut within its error bound of
+    # the exact sum and within the error ratio (2%) of the heap's, also where both stop at
+    # max_cut (before rounds split nearly best-first, BEST_FIRST, such
+    # points were up to 98% off where the heap's cut was exact).
+    assert (np.abs(lum_r - exact) <= rounds.error_bound[which] * (1 + 1e-9)).all()
+    assert (sizes == settings.max_cut).any()
+    assert (np.abs(lum_r - lum_h) <= settings.error_ratio * lum_h).all()
 
 
 def test_degenerate_lights_stay_finite():
     """Coincident lights, zero-power lights and a light almost touching the
-    floor: finite, never above the exact sum by more than the error bound,
-    and the maximum cut holds."""
+    floor: finite, within the error bound of the exact sum on both sides,
+    and the cuts that need more than the maximum stop at it."""
     sc = floor_scene(0.5, width=12, height=12, ortho_scale=2.0)
     for i in range(50):
         sc.lights.append(m.Light(f"same{i}", "POINT", np.ones(3), 10.0, translate(0.3, 0.2, 1)))
         sc.lights.append(m.Light(f"zero{i}", "POINT", np.ones(3), 0.0, translate(0, 0, 2)))
     sc.lights.append(m.Light("touch", "POINT", np.ones(3), 5.0, translate(0, 0, 1e-4)))
-    cuts, exact = render_pair(sc, 4, max_cut=30)
-    assert np.isfinite(cuts.combined).all() and np.isfinite(cuts.error_bound).all()
-    assert cuts.stats.max_cut <= 30
-    la, lb = cuts.combined[..., :3] @ LUMINANCE, exact.combined[..., :3] @ LUMINANCE
-    assert (la <= lb + cuts.error_bound[..., 0] * la * 1.001 + 1e-6).all()
+    cuts, exact = render_pair(sc, "LIGHTCUTS", 4, cut=CutSettings(max_cut=30))
+    assert_within_bound(cuts, exact)
+    assert cuts.stats.max_cut == 30
+    la, lb = luminance(cuts), luminance(exact)
     assert np.quantile(np.abs(la - lb) / lb, 0.99) <= 0.04

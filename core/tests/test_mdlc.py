@@ -9,10 +9,10 @@ from mdlc_core.camera import CameraModel
 from mdlc_core.gather_tree import build_gather_trees
 from mdlc_core.product_cut import CutSettings
 from mdlc_core.sampling import regular_polygon
-from mdlc_core.scene import LUMINANCE
 
 from scenes import many_lights_scene, translate
-from test_lightcuts import pixel_errors, random_points, render_pair
+from checks import assert_within_bound, render_pair
+from test_lightcuts import pixel_errors, random_points
 
 
 def leaves_under(tree, node):
@@ -64,15 +64,14 @@ def test_mdlc_within_twice_the_error_ratio(case):
         scene, spp = many_lights_scene(3000, 24, 18), 16
     else:
         scene, spp = dof_scene(3000, 24, 18), 32
-    cuts, exact = render_pair(scene, spp, "MDLC")
+    cuts, exact = render_pair(scene, "MDLC", spp)
     err = pixel_errors(cuts, exact)
     assert len(err) > 0.9 * 24 * 18
     assert np.quantile(err, 0.99) <= 2 * 0.02
     s = cuts.stats
     assert s.cut_per_pixel / s.pairs_per_pixel < 0.03
-    assert cuts.cut_size.max() <= CutSettings().max_cut
-    la, lb = cuts.combined[..., :3] @ LUMINANCE, exact.combined[..., :3] @ LUMINANCE
-    assert (np.abs(la - lb) <= cuts.error_bound[..., 0] * la * 1.001 + 1e-6).all()
+    assert cuts.cut_size.max() < CutSettings().max_cut  # ended by the criterion
+    assert_within_bound(cuts, exact)
 
 
 def test_mdlc_cut_grows_slower_than_gather_points():
@@ -151,11 +150,10 @@ def test_time_within_twice_the_error_ratio(move_light):
     against the exact sum of the same time-matched pairs."""
     scene = moving_scene(2000, 24, 18, instants=8, move_light=move_light)
     for method in ("MDLC", "LIGHTCUTS"):
-        cuts, exact = render_pair(scene, 32, method)
+        cuts, exact = render_pair(scene, method, 32)
         err = pixel_errors(cuts, exact)
         assert np.quantile(err, 0.99) <= 2 * 0.02, method
-        la, lb = cuts.combined[..., :3] @ LUMINANCE, exact.combined[..., :3] @ LUMINANCE
-        assert (np.abs(la - lb) <= cuts.error_bound[..., 0] * la * 1.001 + 1e-6).all()
+        assert_within_bound(cuts, exact)
 
 
 def test_motion_that_stays_put_is_the_still_image():

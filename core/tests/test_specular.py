@@ -20,6 +20,15 @@ def test_mirror_reflects_the_world_times_fresnel():
     out = m.render(sc, m.RenderSettings(eye_samples=4))
     assert centre(out)[:3] == pytest.approx([0.18, 0.24, 0.24], rel=1e-4)
     assert out.diffuse_color.max() == 0.0  # a mirror has no diffuse colour
+    assert out.gather_points.max() == 0.0  # eye rays went on to the world
+    sc.materials[0] = m.Material("rough metal", np.array([0.9, 0.6, 0.3], np.float32),
+                                 metallic=1.0, roughness=0.3)
+    rough = m.render(sc, m.RenderSettings(eye_samples=4))
+    assert (rough.gather_points == 4).all()  # every eye ray ends on the metal
+    # Lit by the world's light points through the GGX lobe: about F0 x the
+    # world (single-scattering GGX loses a few percent at roughness 0.3).
+    ratio = centre(rough)[:3] / np.array([0.18, 0.24, 0.24])
+    assert (0.85 < ratio).all() and (ratio < 1.0).all()
 
 
 def test_glass_slab_over_an_emitter():

@@ -1,57 +1,77 @@
 """Scenes that provoke the known failure modes of lightcuts and VPLs: a
 glossy floor under many lights, VPLs next to a surface, a light almost
 touching a wall, a dark region beside a bright one. Each must stay finite,
-stay within its error bound of the exact sum over the same light points,
-and respect the maximum cut."""
+stay within its error bound of the exact sum over the same light points
+on both sides, and stop at the maximum cut it is given."""
 import numpy as np
 import pytest
 
 import mdlc_core as m
-from mdlc_core.scene import LUMINANCE
 from mdlc_core.product_cut import CutSettings
 from mdlc_core.vpl import VPLSettings
+from checks import assert_within_bound, luminance, relative_errors, render_pair
 from scenes import corner_scene, many_lights_scene
 
-
-def check_against_exact(scene, spp=4, **settings):
-    out = {}
-    for method in ("LIGHTCUTS", "EXACT"):
-        out[method] = m.render(scene, m.RenderSettings(method=method, eye_samples=spp,
-                                                       exact_below=0, **settings))
-    cuts, exact = out["LIGHTCUTS"], out["EXACT"]
-    for img in (cuts.combined, cuts.error_bound, cuts.cut_size):
-        assert np.isfinite(img).all()
-    la, lb = cuts.combined[..., :3] @ LUMINANCE, exact.combined[..., :3] @ LUMINANCE
-    assert (la <= lb + cuts.error_bound[..., 0] * la * 1.001 + 1e-6).all()
-    return cuts, exact
+RATIO = CutSettings().error_ratio
 
 
-def test_light_touching_a_wall_and_a_dark_side():
-    cuts, exact = check_against_exact(corner_scene())
-    la = cuts.combined[..., :3] @ LUMINANCE
+@pytest.mark.parametrize("method", ["LIGHTCUTS", "MDLC"])
+def test_light_touching_a_wall_and_a_dark_side(method):
+    """Cuts end by the error criterion, not the size limit, and 99% of the
+    pixels are within twice the error ratio of the exact sum."""
+    settings = CutSettings(max_cut=4000)
+    cuts, exact = render_pair(corner_scene(), method, cut=settings)
+    assert_within_bound(cuts, exact)
+    la = luminance(cuts)
     assert la.max() > 20 * np.median(la[la > 0])  # a bright spot beside dark areas
-    assert cuts.stats.max_cut <= 1000
+    assert cuts.stats.max_cut < settings.max_cut
+    err = relative_errors(cuts, exact)
+    print(f"\n{method}: p99 {100 * np.quantile(err, 0.99):.2f}%, max cut {cuts.stats.max_cut}")
+    assert np.quantile(err, 0.99) <= 2 * RATIO
 
 
 def test_vpls_next_to_surfaces():
-    """VPLs on the floor right at the wall: the clamp keeps them finite; the
-    lightcut stays within its bound of the exact sum with the same clamp,
-    and the clamp only removes light (darker than a tiny clamp)."""
+    """VPLs on the floor right at the wall: the cut stays within its bound
+    of the exact sum with the same clamp; the clamp takes the VPL spikes
+    out (the brightest pixel falls) at a bounded cost in light."""
     scene = corner_scene()
     vpl = VPLSettings(paths=3000, bounces=2, clamp=0.05)
-    cuts, exact = check_against_exact(scene, indirect=vpl)
+    cuts, exact = render_pair(scene, "LIGHTCUTS", indirect=vpl)
     assert cuts.stats.vpls > 1000
+    assert_within_bound(cuts, exact)
+    assert np.quantile(relative_errors(cuts, exact), 0.99) <= 2 * RATIO
     tiny = m.render(scene, m.RenderSettings(method="EXACT", eye_samples=4,
                                             indirect=VPLSettings(paths=3000, bounces=2,
                                                                  clamp=0.001)))
-    assert exact.combined[..., :3].sum() <= tiny.combined[..., :3].sum()
+    clamped, unclamped = luminance(exact), luminance(tiny)
+    lost = 1.0 - clamped.sum() / unclamped.sum()
+    spike = ((unclamped - clamped) / np.maximum(unclamped, 1e-3)).max()
+    print(f"\nclamp 0.05 against 0.001: {100 * lost:.2f}% of the light, "
+          f"at most {100 * spike:.1f}% of a pixel")
+    assert (clamped <= unclamped * (1 + 1e-6) + 1e-9).all()  # a clamp only removes light
+    assert spike > 0.01 and 0.0 < lost < 0.05
 
 
-@pytest.mark.parametrize("max_cut", [50, 1000])
-def test_glossy_floor_under_many_lights(max_cut):
+@pytest.mark.parametrize("method, max_cut", [("LIGHTCUTS", 50), ("MDLC", 50),
+                                             ("LIGHTCUTS", 1000), ("MDLC", 4000)])
+def test_glossy_floor_under_many_lights(method, max_cut):
+    """A glossy floor (roughness 0.05 on most lights) needs large cuts: at
+    max_cut 50 the cuts stop at exactly 50 and the bound still holds; with
+    room (1000 pairs per gather point, 4000 per pixel for MDLC's cuts of
+    4 x 3000 pairs) the cuts end by the error criterion and are accurate."""
     scene = many_lights_scene(3000, 20, 15, glossy=True, low=0.05)
-    cuts, exact = check_against_exact(scene, cut=CutSettings(max_cut=max_cut))
-    assert cuts.stats.max_cut <= max_cut
-    if max_cut == 1000:
-        err = np.abs(cuts.combined[..., :3] @ LUMINANCE - exact.combined[..., :3] @ LUMINANCE)
-        assert np.quantile(err / (exact.combined[..., :3] @ LUMINANCE + 1e-3), 0.99) < 0.06
+    cuts, exact = render_pair(scene, method, cut=CutSettings(max_cut=max_cut))
+    assert_within_bound(cuts, exact)
+    sizes = cuts.cut_size[..., 0]
+    per_cut = sizes / np.maximum(cuts.gather_points[..., 0], 1) if method == "LIGHTCUTS" else sizes
+    print(f"\n{method} {max_cut}: max cut {cuts.stats.max_cut}, "
+          f"pixels at the limit {100 * (per_cut >= max_cut).mean():.1f}%")
+    if max_cut == 50:  # every cut needs more
+        assert cuts.stats.max_cut == 50
+        if method == "MDLC":
+            assert sizes.max() == 50 and (sizes == 50).mean() > 0.5
+    else:
+        assert cuts.stats.max_cut < max_cut
+        err = relative_errors(cuts, exact)
+        print(f"p99 {100 * np.quantile(err, 0.99):.2f}%")
+        assert np.quantile(err, 0.99) <= 2 * RATIO
