@@ -246,12 +246,12 @@ def test_mirror_and_glass(scene):
 @pytest.mark.parametrize("smooth", [True, False], ids=["smooth", "flat"])
 def test_suzannes_lit_at_grazing_angles(smooth):
     """Coarse meshes lit at grazing angles (scenes/suzannes.py): smooth
-    shading needs Cycles' shadow-terminator offset (without it 2% of the
-    pixels, under the brows and on faces turned from the light, came out
-    half as bright: mean 4.2%, p99 84% at 160x120), flat shading each
-    triangle's own normal (with Blender's polygon normals of non-planar
-    quads, whole facets were off: mean 3.4%, p99 43%). Both sides of the
-    promise: no share of pixels much darker or much brighter than Cycles."""
+    shading needs Cycles' shadow-terminator offset, flat shading each
+    triangle's own normal. Without them this test measured smooth: mean
+    2.90%, p99 53%, 1.7% of the pixels 40% darker than Cycles (under the
+    brows, on faces turned from the light); flat: mean 2.38%, p99 27%
+    (whole facets of non-planar quads off). Both sides of the promise: no
+    share of pixels much darker or much brighter than Cycles."""
     import suzannes
     scene = suzannes.build(harness.factory_scene(), smooth=smooth,
                            light_radius=0.1 if smooth else 0.0, resolution=(80, 60))

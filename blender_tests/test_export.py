@@ -137,7 +137,38 @@ def test_unrendered_features_are_reported(scene):
     vol = nodes.new("ShaderNodeVolumePrincipled")
     out = next(n for n in nodes if n.type == "OUTPUT_MATERIAL")
     mat.node_tree.links.new(vol.outputs[0], out.inputs["Volume"])
+    bpy.data.objects["Cube"].shadow_terminator_shading_offset = 0.2
     harness.render_mdlc(scene, eye_samples=1)
     said = " ".join(last_render["warnings"])
     assert "depth of field of orthographic" in said and "Motion blur" in said
     assert "volumes" in said
+    assert "Shading Offset is not rendered by MDLC (objects Cube)" in said
+
+
+def test_shadow_terminator_offset_is_exported(scene):
+    """Object > Shading > Shadow Terminator > Geometry Offset reaches the
+    core per instance (Cycles' default 0.1)."""
+    bpy.data.objects["Cube"].shadow_terminator_geometry_offset = 0.35
+    core_scene, _, _ = export_scene(bpy.context.evaluated_depsgraph_get())
+    assert [i.shadow_terminator for i in core_scene.instances] == [pytest.approx(0.35)]
+
+
+@pytest.mark.parametrize("smooth", [False, True])
+def test_flat_faces_are_shaded_with_each_triangles_normal(smooth):
+    """A non-planar quad, flat shaded: each of its triangles gets its own
+    facet normal at its corners (as Cycles shades flat triangles), not
+    Blender's polygon normal; smooth shaded, Blender's corner normals."""
+    from addon.export.mesh import export_mesh
+    me = bpy.data.meshes.new("bent")
+    me.from_pydata([(0, 0, 0), (1, 0, 0), (1, 1, 0.5), (0, 1, 0)], [], [(0, 1, 2, 3)])
+    me.shade_smooth() if smooth else me.shade_flat()
+    mesh = export_mesh(me, "bent")
+    p = mesh.positions[mesh.triangles].astype(np.float64)
+    facet = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    facet /= np.linalg.norm(facet, axis=1, keepdims=True)
+    corner = mesh.corner_normals.astype(np.float64)
+    assert not np.allclose(facet[0], facet[1], atol=1e-3)  # the quad is bent
+    if smooth:
+        assert not np.allclose(corner, facet[:, None, :], atol=1e-3)
+    else:
+        assert np.allclose(corner, facet[:, None, :], atol=1e-6)

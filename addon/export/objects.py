@@ -89,6 +89,7 @@ def export_scene(depsgraph, timings: dict | None = None):
     # flags, looked up once. Instances (duplis) of different objects can
     # share one temporary object, so inst.object's own address is no key.
     shared = {}
+    shading_offset = []  # objects with a shadow-terminator shading offset
     t_mesh = 0.0
     for inst in depsgraph.object_instances:
         ob = inst.object
@@ -103,6 +104,8 @@ def export_scene(depsgraph, timings: dict | None = None):
                 if len(scene.meshes) > first:
                     _check_mesh(scene.meshes[mesh_index], ob.name, report)
                 t_mesh += time.perf_counter() - tm
+                if ob.shadow_terminator_shading_offset > 0:
+                    shading_offset.append(ob.name)
                 info = shared[key] = (mesh_index, _slot_materials(ob, materials, mesh_index),
                                       ob.name, bool(ob.visible_camera),
                                       bool(ob.visible_shadow), bool(ob.is_holdout),
@@ -119,6 +122,10 @@ def export_scene(depsgraph, timings: dict | None = None):
             if light is not None:
                 scene.lights.append(light)
     t1 = time.perf_counter()
+    if shading_offset:
+        report.warn(f"Shadow Terminator > Shading Offset is not rendered by MDLC (objects "
+                    f"{', '.join(sorted(shading_offset)[:5])}"
+                    f"{', ...' if len(shading_offset) > 5 else ''}): shaded as with 0")
     if not scene.instances:
         raise ExportError("Nothing to render: the scene has no visible geometry "
                           "(check the objects' render visibility)")
