@@ -96,7 +96,8 @@ def test_animation_renders_every_frame(scene, tmp_path):
 @pytest.mark.parametrize("method, per_pixel", [("LIGHTCUTS", 4), ("MDLC", 1)])
 def test_cut_passes_bound_the_error(scene, method, per_pixel):
     """Gather Points, Cut Size, Shadow Rays and Error Bound passes: 4 gather
-    points per pixel on the plane, cuts within [1, max_cut] per cut (one
+    points per pixel on the plane, cuts within [1, max_cut] per cut and
+    at max_cut where the scene needs more (one
     per gather point for Lightcuts, one per pixel for MDLC), at most one
     shadow ray per cut pair, and the image differs from the exact sum by no
     more than the Error Bound pass says, in every pixel."""
@@ -115,7 +116,8 @@ def test_cut_passes_bound_the_error(scene, method, per_pixel):
     mid = (slice(h // 2 - 5, h // 2 + 5), slice(w // 2 - 5, w // 2 + 5))
     assert np.allclose(cuts["Gather Points"][mid], 4) and cuts["Gather Points"][0, 0] == 0
     cut = cuts["Cut Size"][..., 0]
-    assert (cut[mid] >= 1).all() and cut.max() <= 40 * per_pixel and cut[0, 0] == 0
+    # The area light needs more than 40 pairs per cut: cuts stop at exactly 40.
+    assert (cut[mid] >= 1).all() and cut.max() == 40 * per_pixel and cut[0, 0] == 0
     rays = cuts["Shadow Rays"][..., 0]
     assert (rays <= cut).all() and rays[mid].mean() > 0.5 * cut[mid].mean()
     assert np.allclose(exact["Cut Size"][mid], 4 * (16 + 600))  # every pair: sphere + area
@@ -123,5 +125,6 @@ def test_cut_passes_bound_the_error(scene, method, per_pixel):
     b = exact["Combined"][..., :3] @ LUMINANCE
     bound = cuts["Error Bound"][..., 0]
     assert np.isfinite(bound).all() and (bound >= 0).all()
-    assert (np.abs(a - b) <= bound * a * 1.001 + 1e-6).all()
+    assert (np.abs(a - b) <= bound * np.maximum(a, scene.mdlc.error_floor) * (1 + 1e-5)
+            + 1e-7).all()
     assert 0 < np.abs(a - b)[mid].mean()  # the cut did approximate something

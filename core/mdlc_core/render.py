@@ -49,11 +49,14 @@ def shading_points(s: EyeSamples, lit: np.ndarray, rep_set: np.ndarray) -> Shadi
         coefficient = np.stack([diffuse, weight * s.specular_f0[lit], white], axis=1)
     else:
         coefficient = diffuse[:, None, :]
-    smooth = (s.terminator_cutoff[lit] > 0) & s.terminator[lit].any(axis=1)
+    # Cycles offsets shadow rays of smooth-shaded triangles only: flat ones
+    # (zero offset) keep the plain origin.
+    offset = s.terminator[lit]
+    cutoff = np.where(offset.any(axis=1), s.terminator_cutoff[lit], 0.0)
+    smooth = bool((cutoff > 0).any())
     return ShadingPoints(s.position[lit], s.normal[lit], s.geometric_normal[lit],
                          -s.direction[lit], s.alpha[lit], coefficient, rep_set, s.time[lit],
-                         s.terminator[lit] if smooth.any() else None,
-                         s.terminator_cutoff[lit] if smooth.any() else None)
+                         offset if smooth else None, cutoff if smooth else None)
 
 
 def sum_by(index: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
