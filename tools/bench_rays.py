@@ -125,10 +125,10 @@ class Probe:
     def __enter__(self):
         original, probe = self._original, self
 
-        def occluded(tracer, origins, directions, tmax):
+        def occluded(tracer, origins, directions, tmax, time_instants=None):
             cores = _cores(len(origins))
             t0 = time.perf_counter()
-            blocked = original(tracer, origins, directions, tmax)
+            blocked = original(tracer, origins, directions, tmax, time_instants)
             t1 = time.perf_counter()
             probe.calls.append((cores, t0, t1, len(origins)))
             if probe.record:

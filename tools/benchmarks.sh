@@ -4,6 +4,7 @@
 # Ratios matter more than seconds: each benchmark measures its reference
 # (raw embreex, the exporter's stages) in the same run.
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
+set -eo pipefail  # a failing benchmark stops here instead of writing a broken table
 out="$REPO/docs/benchmarks.md"
 quick="${1:-}"
 {
@@ -31,7 +32,8 @@ quick="${1:-}"
     echo '```'
     python "$REPO/tools/bench_export.py" $quick 2>&1 | grep -v "^[0-9][0-9]:[0-9][0-9]\."
     echo '```'
-} > "$out.tmp" && mv "$out.tmp" "$out"
+} > "$out.tmp"
+mv "$out.tmp" "$out"
 echo "wrote $out"
 mdlc="$REPO/docs/mdlc.md"
 {
@@ -41,5 +43,6 @@ mdlc="$REPO/docs/mdlc.md"
     echo "(\`tools/bench_mdlc.py\`; the method is described in docs/architecture.md)."
     echo
     python "$REPO/tools/bench_mdlc.py" $quick
-} > "$mdlc.tmp" && mv "$mdlc.tmp" "$mdlc"
+} > "$mdlc.tmp"
+mv "$mdlc.tmp" "$mdlc"
 echo "wrote $mdlc"

@@ -61,7 +61,7 @@ def scenes(res):
         return scene
     yield "environment map (forest.exr)", environment
     yield "environment map, indirect", environment, 4
-    yield "five Suzannes at grazing light (smooth)", lambda: suzannes.build(
+    yield "Suzannes (smooth, grazing light)", lambda: suzannes.build(
         harness.factory_scene(), resolution=res)
     yield "Cornell box (USD), indirect", lambda: harness.open_cornell_usd((64, 64)), 4
     yield "Cornell box (OBJ), indirect", lambda: harness.open_cornell_obj((64, 64)), 4
