@@ -9,7 +9,8 @@ from mdlc_core.geometry import build_geometry
 from mdlc_core.lights import LightSampling, discretise_lights
 from mdlc_core.shading import ShadingPoints, shading_terms
 from mdlc_core.tracer import Tracer, offset_origins
-from scenes import floor_scene, plane, translate
+from mdlc_core.vpl import VPLSettings
+from scenes import corner_scene, floor_scene, plane, translate
 
 
 def occluder_scene():
@@ -98,3 +99,13 @@ def test_degenerate_and_mirrored_geometry():
     mirrored = g.tri_instance == 2
     dots = np.einsum("ij,ij->i", g.geometric_normals[mirrored], g.corner_normals[mirrored, 0])
     assert (dots > 0.99).all()
+
+
+@pytest.mark.parametrize("method", ["EXACT", "LIGHTCUTS", "MDLC"])
+def test_shadow_ray_count_matches_the_pass(method):
+    """The tracer's shadow-ray counter (updated from every band thread)
+    equals the Shadow Rays pass summed over the pixels."""
+    out = m.render(corner_scene(), m.RenderSettings(method=method, eye_samples=4, exact_below=0,
+                                                    indirect=VPLSettings(paths=2000, bounces=2)))
+    assert out.stats.shadow_rays > 100_000
+    assert out.stats.shadow_rays == int(out.shadow_rays.astype(np.float64).sum())
