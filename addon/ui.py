@@ -1,11 +1,24 @@
-"""Panels: MDLC's own settings, plus Blender's generic panels opened to the
-engine (format, output, colour management, light and material settings)."""
+"""Panels: MDLC's own settings, plus Blender's and Cycles' panels opened to
+the engine: the generic ones (format, output, colour management) and those
+that draw what MDLC exports (material slots and surface, light, world,
+depth of field, object visibility and shadow terminator)."""
 import bpy
 
 ENGINE = "MDLC"
 # Blender panels that make sense for any engine, shown for MDLC too.
 _BORROWED_ENGINE = "BLENDER_RENDER"
 _SKIP = ("EEVEE", "eevee", "workbench", "WORKBENCH")
+# Panels, by name, that draw the settings MDLC reads as Cycles does
+# (sub-panels listed with their parents). Missing ones (Cycles disabled)
+# are skipped.
+SHARED_PANELS = (
+    "CYCLES_PT_context_material", "CYCLES_MATERIAL_PT_surface", "CYCLES_MATERIAL_PT_volume",
+    "CYCLES_LIGHT_PT_light", "CYCLES_LIGHT_PT_beam_shape",
+    "CYCLES_WORLD_PT_surface",
+    "DATA_PT_camera_dof", "DATA_PT_camera_dof_aperture",
+    "CYCLES_OBJECT_PT_visibility", "CYCLES_OBJECT_PT_visibility_ray_visibility",
+    "OBJECT_PT_shadow_terminator",
+)
 
 
 class MDLC_PT_sampling(bpy.types.Panel):
@@ -25,7 +38,7 @@ class MDLC_PT_sampling(bpy.types.Panel):
         layout.use_property_split = True
         layout.prop(s, "method")
         col = layout.column()
-        col.active = s.method == "LIGHTCUTS"
+        col.active = s.method != "EXACT"  # the cut settings of MDLC and Lightcuts
         col.prop(s, "error_ratio")
         col.prop(s, "error_floor")
         col.prop(s, "max_cut")
@@ -83,23 +96,26 @@ _classes = (MDLC_PT_sampling, MDLC_PT_passes)
 
 def _borrowed_panels():
     for name in dir(bpy.types):
-        if any(s in name for s in _SKIP):
-            continue
         cls = getattr(bpy.types, name)
         engines = getattr(cls, "COMPAT_ENGINES", None)
-        if isinstance(engines, set) and _BORROWED_ENGINE in engines:
+        if not isinstance(engines, set):
+            continue
+        generic = _BORROWED_ENGINE in engines and not any(s in name for s in _SKIP)
+        if generic or name in SHARED_PANELS:
             yield cls
 
 
 def register():
     for c in _classes:
         bpy.utils.register_class(c)
-    for p in _borrowed_panels():
-        p.COMPAT_ENGINES.add(ENGINE)
+    for p in list(_borrowed_panels()):
+        # A set inherited from a base class (Cycles' panels share one) is
+        # copied first: adding to it would open every panel of that base.
+        p.COMPAT_ENGINES = set(p.COMPAT_ENGINES) | {ENGINE}
 
 
 def unregister():
-    for p in _borrowed_panels():
-        p.COMPAT_ENGINES.discard(ENGINE)
+    for p in list(_borrowed_panels()):
+        p.COMPAT_ENGINES = set(p.COMPAT_ENGINES) - {ENGINE}
     for c in reversed(_classes):
         bpy.utils.unregister_class(c)

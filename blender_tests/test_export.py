@@ -172,3 +172,20 @@ def test_flat_faces_are_shaded_with_each_triangles_normal(smooth):
         assert not np.allclose(corner, facet[:, None, :], atol=1e-3)
     else:
         assert np.allclose(corner, facet[:, None, :], atol=1e-6)
+
+
+def test_lights_of_versions_without_temperature_exposure_normalize():
+    """Blender 4.3's lights have no use_temperature, temperature, exposure
+    or normalize: the exporter reads Cycles' values for them (white, 0
+    stops, normalised) instead of failing; with them (5.0) it uses them."""
+    from types import SimpleNamespace
+    from addon.export import compat
+    old = SimpleNamespace(color=(1.0, 0.5, 0.25), type="POINT")
+    assert light_color(old) == pytest.approx([1.0, 0.5, 0.25])
+    assert compat.light_normalize(old) is True and compat.light_soft_falloff(old) is True
+    new = bpy.data.lights.new("new", "POINT")
+    new.color, new.exposure, new.normalize = (1.0, 0.5, 0.25), 1.0, False
+    new.use_temperature, new.temperature = True, 3000.0
+    tint = np.array(new.temperature_color[:3])
+    assert light_color(new) == pytest.approx(2.0 * np.array([1.0, 0.5, 0.25]) * tint)
+    assert compat.light_normalize(new) is False

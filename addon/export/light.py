@@ -4,14 +4,17 @@ import math
 import numpy as np
 from mdlc_core.scene import Light
 
+from . import compat
+
 
 def light_color(light) -> np.ndarray:
     """colour x blackbody tint (if enabled) x 2^exposure, scene-linear RGB,
     as Cycles' sync_light."""
     color = np.array(light.color[:3], np.float64)
-    if light.use_temperature:
-        color = color * np.array(light.temperature_color[:3], np.float64)
-    return color * (2.0 ** light.exposure)
+    tint = compat.light_temperature_color(light)
+    if tint is not None:
+        color = color * np.array(tint, np.float64)
+    return color * (2.0 ** compat.light_exposure(light))
 
 
 def export_light(ob, matrix, report):
@@ -37,10 +40,11 @@ def export_light(ob, matrix, report):
         report.warn(f"Light '{name}': light node trees are ignored; using its colour "
                     "and power")
     kw = dict(name=name, kind=light.type, color=color, power=energy,
-              matrix=np.array(matrix, np.float64), normalize=bool(light.normalize),
+              matrix=np.array(matrix, np.float64), normalize=compat.light_normalize(light),
               visible_camera=bool(ob.visible_camera))
     if light.type in ("POINT", "SPOT"):
-        kw.update(radius=float(light.shadow_soft_size), soft_falloff=bool(light.use_soft_falloff))
+        kw.update(radius=float(light.shadow_soft_size),
+                  soft_falloff=compat.light_soft_falloff(light))
     if light.type == "SPOT":
         kw.update(spot_size=float(light.spot_size), spot_blend=float(light.spot_blend))
     if light.type == "AREA":

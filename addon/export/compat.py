@@ -1,0 +1,27 @@
+"""Blender properties that not every supported version has (4.2 LTS to 5.x),
+read with the value Cycles uses where a version lacks them. The exporter
+reads version-dependent properties only through here."""
+
+
+def light_temperature_color(light):
+    """The blackbody tint (RGB) when the light uses a colour temperature,
+    else None (Blender 4.3 and older have no temperature: white)."""
+    if getattr(light, "use_temperature", False):
+        return light.temperature_color[:3]
+    return None
+
+
+def light_exposure(light) -> float:
+    """Exposure in stops (none before Blender 4.4: 0)."""
+    return float(getattr(light, "exposure", 0.0))
+
+
+def light_normalize(light) -> bool:
+    """Whether power is independent of the light's size (no such option
+    before Blender 4.4, where it always was: True)."""
+    return bool(getattr(light, "normalize", True))
+
+
+def light_soft_falloff(light) -> bool:
+    """Point and spot lights' soft falloff (Cycles' default: True)."""
+    return bool(getattr(light, "use_soft_falloff", True))

@@ -1,0 +1,34 @@
+"""With MDLC selected, the Properties editor offers what an artist edits:
+the panels that draw the settings MDLC reads accept the engine."""
+import bpy
+import harness
+from addon import ui
+
+
+def mdlc_panels() -> set:
+    harness.ensure_addon()
+    return {n for n in dir(bpy.types)
+            if "MDLC" in (getattr(getattr(bpy.types, n), "COMPAT_ENGINES", None) or ())}
+
+
+def test_every_tab_has_its_panels():
+    """Material slots and surface, light settings and beam shape, world
+    surface, depth of field, object visibility and shadow terminator, and
+    the generic render and output panels."""
+    panels = mdlc_panels()
+    missing = [n for n in ui.SHARED_PANELS if n not in panels]
+    assert not missing, missing
+    for generic in ("RENDER_PT_format", "RENDER_PT_color_management", "DATA_PT_lens",
+                    "DATA_PT_context_light", "WORLD_PT_context_world", "OBJECT_PT_visibility"):
+        assert generic in panels, generic
+
+
+def test_panels_of_other_engines_stay_closed():
+    """EEVEE's and Workbench's own panels are not offered for MDLC, and of
+    Cycles' only the listed ones (Cycles' panels share one COMPAT_ENGINES
+    set: adding the engine to it would open them all, sampling included)."""
+    panels = mdlc_panels()
+    assert not any("EEVEE" in n or "WORKBENCH" in n.upper() for n in panels)
+    cycles = {n for n in panels if n.startswith("CYCLES")}
+    assert cycles == {n for n in ui.SHARED_PANELS if n.startswith("CYCLES")}
+    assert "MDLC" not in bpy.types.CYCLES_RENDER_PT_sampling.COMPAT_ENGINES
