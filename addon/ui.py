@@ -9,16 +9,24 @@ ENGINE = "MDLC"
 _BORROWED_ENGINE = "BLENDER_RENDER"
 _SKIP = ("EEVEE", "eevee", "workbench", "WORKBENCH")
 # Panels, by name, that draw the settings MDLC reads as Cycles does
-# (sub-panels listed with their parents). Missing ones (Cycles disabled)
-# are skipped.
+# (sub-panels listed with their parents); a tuple holds one panel's names
+# in different Blender versions. Missing ones (Cycles disabled) are skipped.
 SHARED_PANELS = (
     "CYCLES_PT_context_material", "CYCLES_MATERIAL_PT_surface", "CYCLES_MATERIAL_PT_volume",
     "CYCLES_LIGHT_PT_light", "CYCLES_LIGHT_PT_beam_shape",
     "CYCLES_WORLD_PT_surface",
     "DATA_PT_camera_dof", "DATA_PT_camera_dof_aperture",
     "CYCLES_OBJECT_PT_visibility", "CYCLES_OBJECT_PT_visibility_ray_visibility",
-    "OBJECT_PT_shadow_terminator",
+    ("OBJECT_PT_shadow_terminator", "CYCLES_OBJECT_PT_shading_shadow_terminator"),  # 5.0, 4.3
 )
+SHARED_NAMES = {n for entry in SHARED_PANELS
+                for n in ((entry,) if isinstance(entry, str) else entry)}
+
+
+def missing_panels(names) -> list:
+    """The SHARED_PANELS entries none of whose names is in `names` (for checks)."""
+    return [entry for entry in SHARED_PANELS
+            if not set((entry,) if isinstance(entry, str) else entry) & set(names)]
 
 
 class MDLC_PT_sampling(bpy.types.Panel):
@@ -101,7 +109,7 @@ def _borrowed_panels():
         if not isinstance(engines, set):
             continue
         generic = _BORROWED_ENGINE in engines and not any(s in name for s in _SKIP)
-        if generic or name in SHARED_PANELS:
+        if generic or name in SHARED_NAMES:
             yield cls
 
 

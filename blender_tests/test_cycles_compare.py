@@ -41,7 +41,7 @@ def test_default_cube(scene):
 
 
 def test_each_light_type():
-    harness.ensure_addon()
+    harness.factory_scene()
     scene = showcase.build(resolution=(64, 36))
     err, floor, ratio = compare(scene, mdlc_spp=64, area_light_samples=128,
                                 sphere_light_samples=64, sun_samples=64)

@@ -189,3 +189,17 @@ def test_lights_of_versions_without_temperature_exposure_normalize():
     tint = np.array(new.temperature_color[:3])
     assert light_color(new) == pytest.approx(2.0 * np.array([1.0, 0.5, 0.25]) * tint)
     assert compat.light_normalize(new) is False
+
+
+def test_shadow_terminator_of_every_version():
+    """Blender 4.3 keeps the shadow terminator in the object's Cycles
+    settings, 5.0 on the object; neither: Cycles' defaults."""
+    from types import SimpleNamespace
+    from addon.export import compat
+    old = SimpleNamespace(cycles=SimpleNamespace(shadow_terminator_geometry_offset=0.3,
+                                                 shadow_terminator_offset=0.2))
+    assert compat.shadow_terminator(old) == pytest.approx((0.3, 0.2))
+    assert compat.shadow_terminator(SimpleNamespace()) == pytest.approx((0.1, 0.0))
+    ob = bpy.data.objects.new("t", None)
+    ob.shadow_terminator_geometry_offset, ob.shadow_terminator_shading_offset = 0.4, 0.05
+    assert compat.shadow_terminator(ob) == pytest.approx((0.4, 0.05))

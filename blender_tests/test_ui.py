@@ -16,8 +16,7 @@ def test_every_tab_has_its_panels():
     surface, depth of field, object visibility and shadow terminator, and
     the generic render and output panels."""
     panels = mdlc_panels()
-    missing = [n for n in ui.SHARED_PANELS if n not in panels]
-    assert not missing, missing
+    assert not ui.missing_panels(panels), ui.missing_panels(panels)
     for generic in ("RENDER_PT_format", "RENDER_PT_color_management", "DATA_PT_lens",
                     "DATA_PT_context_light", "WORLD_PT_context_world", "OBJECT_PT_visibility"):
         assert generic in panels, generic
@@ -30,5 +29,5 @@ def test_panels_of_other_engines_stay_closed():
     panels = mdlc_panels()
     assert not any("EEVEE" in n or "WORKBENCH" in n.upper() for n in panels)
     cycles = {n for n in panels if n.startswith("CYCLES")}
-    assert cycles == {n for n in ui.SHARED_PANELS if n.startswith("CYCLES")}
+    assert cycles == {n for n in ui.SHARED_NAMES if n.startswith("CYCLES") and n in dir(bpy.types)}
     assert "MDLC" not in bpy.types.CYCLES_RENDER_PT_sampling.COMPAT_ENGINES

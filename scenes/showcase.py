@@ -3,7 +3,11 @@ of each Blender type (point, spot, rectangle and disk area lights, sun), an
 image-textured panel, a black world. The bundled scene of the README's
 render command and of the light-type tests.
 
-    python scenes/showcase.py            # rewrite scenes/showcase.blend
+    python scenes/showcase.py                      # rewrite scenes/showcase.blend (bpy)
+    blender -b --python scenes/showcase.py -- OUT.blend [W H]   # in any Blender 4.2+
+
+It builds into the current scene, emptied of its objects, and leaves the
+user's preferences and installed extensions alone (no factory reset).
 """
 import math
 import os
@@ -66,9 +70,11 @@ def _light(name, kind, location, rotation, energy, color=(1, 1, 1), **props):
 
 
 def build(resolution=(320, 180)):
-    """Build the showcase in a fresh factory scene; returns the scene."""
-    bpy.ops.wm.read_factory_settings(use_empty=True)
+    """Build the showcase into the current scene after removing its objects;
+    returns the scene."""
     scene = bpy.context.scene
+    for ob in list(scene.objects):
+        bpy.data.objects.remove(ob)
     scene.render.resolution_x, scene.render.resolution_y = resolution
     scene.render.resolution_percentage = 100
     world = bpy.data.worlds.new("World")
@@ -133,11 +139,13 @@ def build(resolution=(320, 180)):
 
 
 if __name__ == "__main__":
-    sys.path.insert(0, os.path.dirname(HERE))
-    import addon
-    addon.register()
-    build()
-    out = os.path.join(HERE, "showcase.blend")
+    if not hasattr(bpy.types.Scene, "mdlc"):  # not installed: register the checkout's
+        sys.path.insert(0, os.path.dirname(HERE))
+        import addon
+        addon.register()
+    args = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+    build(tuple(int(a) for a in args[1:3]) if len(args) >= 3 else (320, 180))
+    out = os.path.abspath(args[0]) if args else os.path.join(HERE, "showcase.blend")
     bpy.ops.file.make_paths_relative()
     bpy.ops.wm.save_as_mainfile(filepath=out, compress=True)
     print("wrote", out)

@@ -45,7 +45,7 @@ def picture(path, ours, ref):
 
 def scenes(res):
     yield "default cube", lambda: (harness.factory_scene(res), harness.diffuse_materials())[0]
-    yield "showcase (each light type)", lambda: (harness.ensure_addon(), showcase.build(res))[1]
+    yield "showcase (each light type)", lambda: (harness.factory_scene(), showcase.build(res))[1]
 
     def emissive():
         scene = harness.factory_scene(res)

@@ -25,3 +25,16 @@ def light_normalize(light) -> bool:
 def light_soft_falloff(light) -> bool:
     """Point and spot lights' soft falloff (Cycles' default: True)."""
     return bool(getattr(light, "use_soft_falloff", True))
+
+
+def shadow_terminator(ob) -> tuple[float, float]:
+    """Object > Shading > Shadow Terminator: (geometry offset, shading
+    offset). On the object in Blender 5.0; in its Cycles settings
+    (`cycles.shadow_terminator_offset` for shading) in 4.3 and older;
+    Cycles' defaults (0.1, 0) where neither holds them."""
+    if hasattr(ob, "shadow_terminator_geometry_offset"):
+        return (float(ob.shadow_terminator_geometry_offset),
+                float(getattr(ob, "shadow_terminator_shading_offset", 0.0)))
+    cycles = getattr(ob, "cycles", None)
+    return (float(getattr(cycles, "shadow_terminator_geometry_offset", 0.1)),
+            float(getattr(cycles, "shadow_terminator_offset", 0.0)))

@@ -11,6 +11,7 @@ import time
 import numpy as np
 from mdlc_core.scene import Instance, Scene, Texture
 
+from . import compat
 from .camera import border_region, export_camera, export_depth_of_field, render_size
 from .light import export_light
 from .material import MaterialExporter, image_pixels
@@ -104,12 +105,13 @@ def export_scene(depsgraph, timings: dict | None = None):
                 if len(scene.meshes) > first:
                     _check_mesh(scene.meshes[mesh_index], ob.name, report)
                 t_mesh += time.perf_counter() - tm
-                if ob.shadow_terminator_shading_offset > 0:
+                terminator, shading = compat.shadow_terminator(ob)
+                if shading > 0:
                     shading_offset.append(ob.name)
                 info = shared[key] = (mesh_index, _slot_materials(ob, materials, mesh_index),
                                       ob.name, bool(ob.visible_camera),
                                       bool(ob.visible_shadow), bool(ob.is_holdout),
-                                      float(ob.shadow_terminator_geometry_offset))
+                                      terminator)
             if info[0] < 0:
                 continue
             mesh_index, slots, name, camera_ray, shadow_ray, holdout, terminator = info
