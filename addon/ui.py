@@ -29,8 +29,35 @@ def missing_panels(names) -> list:
             if not set((entry,) if isinstance(entry, str) else entry) & set(names)]
 
 
-class MDLC_PT_sampling(bpy.types.Panel):
-    bl_label = "Sampling"
+#: Sampling presets: Final is the defaults; Preview trades accuracy for a
+#: quick look (a looser error ratio, fewer eye samples, light points and paths).
+PRESETS = {
+    "PREVIEW": dict(error_ratio=0.05, eye_samples=4, area_light_samples=16,
+                    sphere_light_samples=8, sun_samples=8, emission_samples=256,
+                    world_samples=256, indirect_paths=2000),
+    "FINAL": dict(error_ratio=0.02, eye_samples=16, area_light_samples=64,
+                  sphere_light_samples=16, sun_samples=16, emission_samples=1024,
+                  world_samples=1024, indirect_paths=10000),
+}
+
+
+class MDLC_OT_sampling_preset(bpy.types.Operator):
+    """Set the sampling settings for a quick preview or a final render"""
+    bl_idname = "mdlc.sampling_preset"
+    bl_label = "Sampling Preset"
+    bl_options = {"REGISTER", "UNDO"}
+    preset: bpy.props.EnumProperty(items=[
+        ("PREVIEW", "Preview", "Looser error ratio, 4 eye samples, fewer light points and "
+                               "indirect paths: several times faster, visibly noisier"),
+        ("FINAL", "Final", "The defaults: 2% error ratio, 16 eye samples")])
+
+    def execute(self, context):
+        for name, value in PRESETS[self.preset].items():
+            setattr(context.scene.mdlc, name, value)
+        return {"FINISHED"}
+
+
+class _SamplingPanel:
     bl_space_type = "PROPERTIES"
     bl_region_type = "WINDOW"
     bl_context = "render"
@@ -40,35 +67,81 @@ class MDLC_PT_sampling(bpy.types.Panel):
     def poll(cls, context):
         return context.engine == ENGINE
 
+
+class MDLC_PT_sampling(_SamplingPanel, bpy.types.Panel):
+    bl_label = "Sampling"
+
+    def draw(self, context):
+        s = context.scene.mdlc
+        layout = self.layout
+        row = layout.row(align=True)
+        for preset, label in (("PREVIEW", "Preview"), ("FINAL", "Final")):
+            row.operator(MDLC_OT_sampling_preset.bl_idname, text=label).preset = preset
+        layout.use_property_split = True
+        layout.prop(s, "method")
+        layout.prop(s, "eye_samples")
+        layout.prop(s, "seed")
+
+
+class MDLC_PT_sampling_cuts(_SamplingPanel, bpy.types.Panel):
+    bl_label = "Cuts"
+    bl_parent_id = "MDLC_PT_sampling"
+
     def draw(self, context):
         s = context.scene.mdlc
         layout = self.layout
         layout.use_property_split = True
-        layout.prop(s, "method")
-        col = layout.column()
-        col.active = s.method != "EXACT"  # the cut settings of MDLC and Lightcuts
-        col.prop(s, "error_ratio")
-        col.prop(s, "error_floor")
-        col.prop(s, "max_cut")
-        layout.prop(s, "eye_samples")
-        col = layout.column(heading="Light Points")
+        layout.active = s.method != "EXACT"  # the cut settings of MDLC and Lightcuts
+        layout.prop(s, "error_ratio")
+        layout.prop(s, "error_floor")
+        layout.prop(s, "max_cut")
+
+
+class MDLC_PT_sampling_lights(_SamplingPanel, bpy.types.Panel):
+    bl_label = "Light Points"
+    bl_parent_id = "MDLC_PT_sampling"
+
+    def draw(self, context):
+        s = context.scene.mdlc
+        col = self.layout.column()
+        col.use_property_split = True
         col.prop(s, "area_light_samples", text="Area")
         col.prop(s, "sphere_light_samples", text="Sphere")
         col.prop(s, "sun_samples", text="Sun")
         col.prop(s, "emission_samples", text="Emission")
         col.prop(s, "world_samples", text="World")
-        col = layout.column(heading="Indirect")
+
+
+class MDLC_PT_sampling_indirect(_SamplingPanel, bpy.types.Panel):
+    bl_label = "Indirect Light"
+    bl_parent_id = "MDLC_PT_sampling"
+
+    def draw(self, context):
+        s = context.scene.mdlc
+        col = self.layout.column()
+        col.use_property_split = True
         col.prop(s, "indirect_paths", text="Paths")
         sub = col.column()
         sub.active = s.indirect_paths > 0
         sub.prop(s, "indirect_bounces", text="Bounces")
         sub.prop(s, "indirect_clamp", text="Clamp")
-        layout.prop(s, "seed")
+
+
+class MDLC_PT_pixel_filter(_SamplingPanel, bpy.types.Panel):
+    bl_label = "Pixel Filter"
+    bl_parent_id = "MDLC_PT_sampling"
+
+    @classmethod
+    def poll(cls, context):
         cycles = getattr(context.scene, "cycles", None)
-        if cycles is not None and hasattr(cycles, "pixel_filter_type"):
-            col = layout.column(heading="Pixel Filter")
-            col.prop(cycles, "pixel_filter_type", text="Type")
-            col.prop(cycles, "filter_width", text="Width")
+        return super().poll(context) and hasattr(cycles, "pixel_filter_type")
+
+    def draw(self, context):
+        cycles = context.scene.cycles
+        col = self.layout.column()
+        col.use_property_split = True
+        col.prop(cycles, "pixel_filter_type", text="Type")
+        col.prop(cycles, "filter_width", text="Width")
 
 
 class MDLC_PT_passes(bpy.types.Panel):
@@ -99,7 +172,9 @@ class MDLC_PT_passes(bpy.types.Panel):
         col.prop(vl.mdlc, "use_pass_error_bound")
 
 
-_classes = (MDLC_PT_sampling, MDLC_PT_passes)
+_classes = (MDLC_OT_sampling_preset, MDLC_PT_sampling, MDLC_PT_sampling_cuts,
+            MDLC_PT_sampling_lights, MDLC_PT_sampling_indirect, MDLC_PT_pixel_filter,
+            MDLC_PT_passes)
 
 
 def _borrowed_panels():

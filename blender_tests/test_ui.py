@@ -1,6 +1,8 @@
 """With MDLC selected, the Properties editor offers what an artist edits:
 the panels that draw the settings MDLC reads accept the engine."""
 import bpy
+import pytest
+
 import harness
 from addon import ui
 
@@ -31,3 +33,22 @@ def test_panels_of_other_engines_stay_closed():
     cycles = {n for n in panels if n.startswith("CYCLES")}
     assert cycles == {n for n in ui.SHARED_NAMES if n.startswith("CYCLES") and n in dir(bpy.types)}
     assert "MDLC" not in bpy.types.CYCLES_RENDER_PT_sampling.COMPAT_ENGINES
+
+
+def test_sampling_presets():
+    """Preview loosens the settings; Final is exactly the defaults."""
+    scene = harness.factory_scene()
+    bpy.ops.mdlc.sampling_preset(preset="PREVIEW")
+    s = scene.mdlc
+    assert s.eye_samples == 4 and s.error_ratio == pytest.approx(0.05)
+    assert s.indirect_paths < s.bl_rna.properties["indirect_paths"].default
+    bpy.ops.mdlc.sampling_preset(preset="FINAL")
+    for name in ui.PRESETS["FINAL"]:
+        assert getattr(s, name) == pytest.approx(s.bl_rna.properties[name].default), name
+
+
+def test_sampling_sub_panels():
+    harness.ensure_addon()
+    for name in ("MDLC_PT_sampling_cuts", "MDLC_PT_sampling_lights",
+                 "MDLC_PT_sampling_indirect", "MDLC_PT_pixel_filter"):
+        assert getattr(bpy.types, name).bl_parent_id == "MDLC_PT_sampling"
