@@ -167,7 +167,7 @@ def test_extension_zip_installs_and_renders(tmp_path):
     builder = _load_builder()
     cache = os.environ.get("MDLC_WHEEL_CACHE") or os.path.join(REPO, "dist", ".wheel-cache")
     try:
-        zips = builder.build(platforms=["linux-x64"], pythons=["3.11"],
+        zips = builder.build(platforms=["linux-x64"], pythons=["%d.%d" % sys.version_info[:2]],
                              output_dir=str(tmp_path / "dist"), cache_dir=cache)
     except builder.DownloadError as ex:
         pytest.skip("pip could not download the bundled wheels: %s\n%s" % (ex, ex.pip_output[-3000:]))
