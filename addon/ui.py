@@ -13,7 +13,6 @@ _SKIP = ("EEVEE", "eevee", "workbench", "WORKBENCH")
 # in different Blender versions. Missing ones (Cycles disabled) are skipped.
 SHARED_PANELS = (
     "CYCLES_PT_context_material", "CYCLES_MATERIAL_PT_surface", "CYCLES_MATERIAL_PT_volume",
-    "CYCLES_LIGHT_PT_light", "CYCLES_LIGHT_PT_beam_shape",
     "CYCLES_WORLD_PT_surface",
     "DATA_PT_camera_dof", "DATA_PT_camera_dof_aperture",
     "CYCLES_OBJECT_PT_visibility", "CYCLES_OBJECT_PT_visibility_ray_visibility",
@@ -21,6 +20,50 @@ SHARED_PANELS = (
 )
 SHARED_NAMES = {n for entry in SHARED_PANELS
                 for n in ((entry,) if isinstance(entry, str) else entry)}
+
+
+def _mesh_object(context):
+    ob = context.object
+    return ob is not None and ob.type in {"MESH", "CURVE", "SURFACE", "FONT", "META"}
+
+
+# Cycles' panels poll `CyclesButtonsPanel.poll(context)`, which reads the set
+# its base class shares, not the panel's own: for MDLC they get these polls.
+_MDLC_POLLS = {
+    "CYCLES_PT_context_material": lambda c: c.material or c.object,
+    "CYCLES_MATERIAL_PT_surface": lambda c: c.material,
+    "CYCLES_MATERIAL_PT_volume": lambda c: c.material,
+    "CYCLES_WORLD_PT_surface": lambda c: c.world,
+    "CYCLES_OBJECT_PT_visibility": lambda c: c.object,
+    "CYCLES_OBJECT_PT_visibility_ray_visibility": lambda c: c.object,
+    "CYCLES_OBJECT_PT_shading_shadow_terminator": _mesh_object,
+}
+
+
+def _open_poll(cls, condition):
+    """Replace cls.poll by one that applies `condition` under MDLC and the
+    original otherwise (kept as cls._mdlc_original_poll for unregister)."""
+    if "_mdlc_original_poll" in cls.__dict__:
+        return
+    original = cls.__dict__.get("poll")
+    cls._mdlc_original_poll = original
+
+    def poll(klass, context):
+        if context.engine == ENGINE:
+            return bool(condition(context))
+        return original.__get__(None, klass)(context) if original is not None else True
+
+    cls.poll = classmethod(poll)
+
+
+def _close_poll(cls):
+    if "_mdlc_original_poll" in cls.__dict__:
+        original = cls.__dict__["_mdlc_original_poll"]
+        if original is None:
+            del cls.poll
+        else:
+            cls.poll = original
+        del cls._mdlc_original_poll
 
 
 def missing_panels(names) -> list:
@@ -144,6 +187,58 @@ class MDLC_PT_pixel_filter(_SamplingPanel, bpy.types.Panel):
         col.prop(cycles, "filter_width", text="Width")
 
 
+class MDLC_LIGHT_PT_light(bpy.types.Panel):
+    """The light settings MDLC reads (Cycles' light panel also shows its own
+    bounce, shadow and sampling options, which MDLC ignores)."""
+    bl_label = "Light"
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
+    bl_context = "data"
+    COMPAT_ENGINES = {ENGINE}
+
+    @classmethod
+    def poll(cls, context):
+        return context.engine == ENGINE and context.light is not None
+
+    def draw(self, context):
+        light = context.light
+        layout = self.layout
+        layout.row().prop(light, "type", expand=True)
+        layout.use_property_split = True
+        col = layout.column()
+        col.prop(light, "color")
+        if hasattr(light, "use_temperature"):  # Blender 4.4 and newer
+            row = col.row(heading="Temperature")
+            row.prop(light, "use_temperature", text="")
+            sub = row.row()
+            sub.active = light.use_temperature
+            sub.prop(light, "temperature", text="")
+        col.prop(light, "energy")
+        if hasattr(light, "exposure"):
+            col.prop(light, "exposure")
+        if light.type in {"POINT", "SPOT"}:
+            col.prop(light, "use_soft_falloff")
+            col.prop(light, "shadow_soft_size", text="Radius")
+        elif light.type == "SUN":
+            col.prop(light, "angle")
+        elif light.type == "AREA":
+            col.prop(light, "shape")
+            sub = col.column(align=True)
+            if light.shape in {"SQUARE", "DISK"}:
+                sub.prop(light, "size")
+            else:
+                sub.prop(light, "size", text="Size X")
+                sub.prop(light, "size_y", text="Y")
+            col.prop(light, "spread")
+        if hasattr(light, "normalize") and light.type in {"POINT", "SPOT", "AREA"}:
+            col.prop(light, "normalize")
+        if light.type == "SPOT":
+            col.separator()
+            col.prop(light, "spot_size", text="Spot Size")
+            col.prop(light, "spot_blend", text="Blend", slider=True)
+            col.prop(light, "show_cone")
+
+
 class MDLC_PT_passes(bpy.types.Panel):
     bl_label = "Passes"
     bl_space_type = "PROPERTIES"
@@ -174,14 +269,20 @@ class MDLC_PT_passes(bpy.types.Panel):
 
 _classes = (MDLC_OT_sampling_preset, MDLC_PT_sampling, MDLC_PT_sampling_cuts,
             MDLC_PT_sampling_lights, MDLC_PT_sampling_indirect, MDLC_PT_pixel_filter,
-            MDLC_PT_passes)
+            MDLC_LIGHT_PT_light, MDLC_PT_passes)
+
+
+# Blender's light panels that MDLC_LIGHT_PT_light replaces (shown together,
+# the light type row appears twice).
+_REPLACED = {"DATA_PT_light", "DATA_PT_spot", "DATA_PT_preview", "DATA_PT_falloff_curve",
+             "NODE_DATA_PT_light", "NODE_DATA_PT_spot"}
 
 
 def _borrowed_panels():
     for name in dir(bpy.types):
         cls = getattr(bpy.types, name)
         engines = getattr(cls, "COMPAT_ENGINES", None)
-        if not isinstance(engines, set):
+        if not isinstance(engines, set) or (name in _REPLACED and ENGINE not in engines):
             continue
         generic = _BORROWED_ENGINE in engines and not any(s in name for s in _SKIP)
         if generic or name in SHARED_NAMES:
@@ -195,10 +296,13 @@ def register():
         # A set inherited from a base class (Cycles' panels share one) is
         # copied first: adding to it would open every panel of that base.
         p.COMPAT_ENGINES = set(p.COMPAT_ENGINES) | {ENGINE}
+        if p.__name__ in _MDLC_POLLS:
+            _open_poll(p, _MDLC_POLLS[p.__name__])
 
 
 def unregister():
     for p in list(_borrowed_panels()):
         p.COMPAT_ENGINES = set(p.COMPAT_ENGINES) - {ENGINE}
+        _close_poll(p)
     for c in reversed(_classes):
         bpy.utils.unregister_class(c)

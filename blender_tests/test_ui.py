@@ -14,14 +14,18 @@ def mdlc_panels() -> set:
 
 
 def test_every_tab_has_its_panels():
-    """Material slots and surface, light settings and beam shape, world
-    surface, depth of field, object visibility and shadow terminator, and
-    the generic render and output panels."""
+    """Material slots and surface, light settings, world surface, depth of
+    field, object visibility and shadow terminator, and the generic render
+    and output panels."""
     panels = mdlc_panels()
     assert not ui.missing_panels(panels), ui.missing_panels(panels)
     for generic in ("RENDER_PT_format", "RENDER_PT_color_management", "DATA_PT_lens",
                     "DATA_PT_context_light", "WORLD_PT_context_world", "OBJECT_PT_visibility"):
         assert generic in panels, generic
+    # MDLC's light panel (the settings it reads) replaces Blender's and
+    # Cycles' (else the type row shows twice, and Cycles' own options).
+    assert "MDLC_LIGHT_PT_light" in panels
+    assert not {"DATA_PT_light", "DATA_PT_spot", "CYCLES_LIGHT_PT_light"} & panels
 
 
 def test_panels_of_other_engines_stay_closed():

@@ -8,7 +8,8 @@
 # scenes/showcase.py in that Blender and render it (-f 1, and -a over frames 1-2);
 # compare with this checkout's bpy render of the same script (< 0.1% mean
 # relative difference); check the panels MDLC opens (tools/lane_checks.py);
-# check the exit codes of a scene without a camera and one with nothing to render.
+# check the exit codes of a scene without a camera and one with nothing to render;
+# save screenshots of the Render, Material, Light, World and Camera tabs into docs/images.
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 set -euo pipefail
 ROOT="${MDLC_BLENDER_ROOT:-$(dirname "$REPO")/.cache/debian13-blender}"
@@ -21,16 +22,19 @@ if [ ! -x "$ROOT/usr/bin/blender" ]; then
     fi
     echo "making $ROOT with debootstrap (Debian 13, packaged Blender)"
     mkdir -p "$(dirname "$ROOT")"
-    debootstrap --variant=minbase --include=blender,python3-numpy trixie "$ROOT" > "$ROOT.log"
+    debootstrap --variant=minbase \
+        --include=blender,python3-numpy,xvfb,xauth,x11-apps,netpbm,libgl1-mesa-dri \
+        trixie "$ROOT" > "$ROOT.log"
 fi
 mountpoint -q "$ROOT/proc" || mount -t proc proc "$ROOT/proc"
+mountpoint -q "$ROOT/dev" || mount --bind /dev "$ROOT/dev"
 ln -sf /proc/self/mounts "$ROOT/etc/mtab"
 LANE=/tmp/mdlc-lane            # inside the root
 rm -rf "$ROOT$LANE" && mkdir -p "$ROOT$LANE/out"
 python "$REPO/tools/build_extension.py" --platforms linux-x64 --python 3.13 \
     --output-dir "$(dirname "$ROOT")/mdlc-dist" | tail -1
 cp "$(dirname "$ROOT")/mdlc-dist/mdlc-0.1.0.zip" "$ROOT$LANE/mdlc.zip"
-cp -r "$REPO/scenes" "$REPO/tools/lane_checks.py" "$ROOT$LANE/"
+cp -r "$REPO/scenes" "$REPO/tools/lane_checks.py" "$REPO/tools/lane_screenshots.py" "$ROOT$LANE/"
 in_root() {
     chroot "$ROOT" env HOME="$LANE" BLENDER_USER_RESOURCES="$LANE/user" "$@"
 }
@@ -58,4 +62,11 @@ for case in no_camera nothing; do
     echo "$case: exit $code: $said"
     [ "$code" -ne 0 ] || { echo "FAIL: $case rendered with exit 0"; exit 1; }
 done
+# The Properties editor's tabs under MDLC, in a window on Xvfb, into docs/images.
+in_root xvfb-run -s "-screen 0 1600x1000x24" blender "$LANE/showcase.blend" \
+    --python "$LANE/lane_screenshots.py" -- "$LANE/shots" > "$ROOT$LANE/shots.log" 2>&1
+for tab in render material light world camera; do
+    cp "$ROOT$LANE/shots/ui_$tab.png" "$REPO/docs/images/ui_$tab.png"
+done
+echo "screenshots: docs/images/ui_{render,material,light,world,camera}.png"
 echo "blender lane passed in $(( $(date +%s) - t0 )) s"
