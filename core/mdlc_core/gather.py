@@ -20,6 +20,7 @@ from .geometry import Geometry
 from .materials import MIRROR, ROUGH, MaterialTable
 from .pixel_filter import PixelFilter
 from .sampling import rng, stratified_square
+from .shadow import terminator_offsets
 from .surface import surface_hits
 from .tracer import Tracer, offset_origins
 
@@ -39,7 +40,7 @@ class EyeSamples:
     weights and GGX roughness, materials.SurfaceLobes), emission (radiance the
     surface emits towards the eye), depth (view-axis distance), holdout (bool),
     terminator and terminator_cutoff (the shadow-terminator offset of the
-    hit and its cutoff, surface.SurfaceHits).
+    hit, shadow.terminator_offsets, and its object's cutoff, 0: off).
     Rays that met mirrors or glass continue: origin, direction, t, hit and
     the hit attributes are of the last segment, throughput (N, 3) the
     reflectances met on the way; covered (the first ray hit something),
@@ -195,7 +196,13 @@ class _Hits:
         self.emission[rows] = materials.emitted(sh.material)
         self.material[rows] = sh.material
         self.back[rows] = sh.back
-        self.terminator[rows], self.cutoff[rows] = sh.terminator, sh.terminator_cutoff
+        cutoff = geometry.tri_terminator[tri].astype(np.float64)
+        self.cutoff[rows] = cutoff
+        self.terminator[rows] = 0.0
+        on = np.nonzero(cutoff > 0)[0]
+        if len(on):
+            self.terminator[rows[on]] = terminator_offsets(geometry, tri[on], u[on], v[on],
+                                                           sh.geometric_normal[on])
 
 
 def _follow_specular(geometry, materials, tracer, f: _Hits, o, d, t, hit, throughput, time,

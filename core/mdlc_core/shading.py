@@ -66,7 +66,8 @@ class ShadingPoints:
         return self.coefficient.shape[1]
 
 
-def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Dot products over the last axis."""
     return np.einsum("...i,...i->...", a, b)
 
 
@@ -105,7 +106,7 @@ def pair_terms(position: np.ndarray, normal: np.ndarray, lights: LightPoints, li
     v = target - position
     if directional.any():
         v = np.where(directional[..., None], target, v)
-    d2 = _dot(v, v)
+    d2 = dot(v, v)
     dist = np.sqrt(d2)
     w = v / np.maximum(dist, 1e-30)[..., None]
     g = np.ones(d2.shape)  # G, without the receiver's cosine
@@ -119,7 +120,7 @@ def pair_terms(position: np.ndarray, normal: np.ndarray, lights: LightPoints, li
         dist = np.full(g.shape, np.inf)
     oriented = kind == ORIENTED
     if oriented.any():
-        factor = np.maximum(-_dot(lights.normal[li], w), 0.0)
+        factor = np.maximum(-dot(lights.normal[li], w), 0.0)
         tan_half = lights.spread_tan[li]
         if np.isfinite(tan_half).any():
             factor = factor * spread_attenuation(factor, tan_half, lights.spread_norm[li])
@@ -130,7 +131,7 @@ def pair_terms(position: np.ndarray, normal: np.ndarray, lights: LightPoints, li
         local = np.einsum("...ij,...j->...i", lights.spot_to_local[li], -w)
         mask = spot_attenuation(local, cos_half, lights.spot_smooth[li])
         g *= np.where(spot, mask, 1.0)
-    diffuse = g * np.maximum(_dot(normal, w), 0.0)
+    diffuse = g * np.maximum(dot(normal, w), 0.0)
     if wo is None:
         return diffuse, w, dist
     s1, s2 = lobe_terms(normal, wo, w, alpha)
