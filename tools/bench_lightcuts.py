@@ -23,6 +23,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "core", "tests"))
 import mdlc_core as m  # noqa: E402
+from checks import relative_errors  # noqa: E402
 from mdlc_core.gather import pixel_sample_positions, trace_eye_samples  # noqa: E402
 from mdlc_core.heap_cut import heap_cuts  # noqa: E402
 from mdlc_core.light_tree import build_light_tree  # noqa: E402
@@ -33,12 +34,6 @@ from mdlc_core.vpl import VPLSettings  # noqa: E402
 from scenes import many_lights_scene  # noqa: E402
 
 EPS = CutSettings().error_ratio
-
-
-def errors(a, b, floor=1e-3):
-    la, lb = a.combined[..., :3] @ LUMINANCE, b.combined[..., :3] @ LUMINANCE
-    keep = lb > floor
-    return np.abs(la - lb)[keep] / lb[keep]
 
 
 def raw_ray_rate(renderer, n=400_000, seed=0) -> float:
@@ -72,7 +67,7 @@ def side_by_side(name, scene, spp, vpl=None):
         o = r.render()
         out[method] = (o, time.perf_counter() - t0, r)
     (lc, t_lc, r_lc), (ex, t_ex, _) = out["LIGHTCUTS"], out["EXACT"]
-    e = errors(lc, ex)
+    e = relative_errors(lc, ex)
     s = lc.stats
     rate = raw_ray_rate(r_lc)
     ray_share = s.shadow_rays / rate / max(s.core_seconds["lights_sum"], 1e-9)
@@ -96,7 +91,7 @@ def builders(counts, spp, size):
             build_light_tree(r.lights, builder)
             t_build = time.perf_counter() - t0
             o = r.render()
-            e = errors(o, exact)
+            e = relative_errors(o, exact)
             print(f"| {count:,} | {builder} | {t_build:.2f} | {len(r.tree):,} | "
                   f"{o.stats.cut_pairs / max(1, o.stats.gather_points):.1f} | {o.stats.max_cut} | "
                   f"{100 * np.quantile(e, 0.99):.2f}% |", flush=True)

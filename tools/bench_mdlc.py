@@ -31,19 +31,13 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "core", "tests"))
 import mdlc_core as m  # noqa: E402
+from checks import relative_errors  # noqa: E402
 from mdlc_core.product_cut import CutSettings  # noqa: E402
-from mdlc_core.scene import LUMINANCE  # noqa: E402
 from scenes import many_lights_scene  # noqa: E402
 from test_mdlc import dof_scene, moving_scene  # noqa: E402
 
 REPO = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 EPS = CutSettings().error_ratio
-
-
-def relative_errors(a, b, floor=1e-3):
-    la, lb = a.combined[..., :3] @ LUMINANCE, b.combined[..., :3] @ LUMINANCE
-    keep = lb > floor
-    return np.abs(la - lb)[keep] / lb[keep]
 
 
 def timed_render(scene, method, spp):

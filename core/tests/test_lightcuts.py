@@ -123,10 +123,6 @@ def test_bounds_hold_for_every_light_of_a_node(glossy):
     assert checked > 5000
 
 
-def pixel_errors(a, b, floor=1e-3):
-    return relative_errors(a, b, floor)
-
-
 # Largest share of a pixel's gather-light pairs its cut may hold.
 PAIR_SHARE = {("LIGHTCUTS", 1000): 0.25, ("LIGHTCUTS", 10000): 0.03,
               ("MDLC", 1000): 0.08, ("MDLC", 10000): 0.015}
@@ -140,7 +136,7 @@ def test_cut_within_twice_the_error_ratio(method, count, glossy, size, spp):
     exact sum; cuts a small share of the pairs."""
     scene = many_lights_scene(count, *size, glossy=glossy)
     cuts, exact = render_pair(scene, method, spp)
-    err = pixel_errors(cuts, exact)
+    err = relative_errors(cuts, exact)
     assert len(err) > 0.9 * size[0] * size[1]
     assert np.quantile(err, 0.99) <= 2 * 0.02
     assert np.isfinite(cuts.combined).all()

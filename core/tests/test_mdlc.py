@@ -11,8 +11,8 @@ from mdlc_core.product_cut import CutSettings
 from mdlc_core.sampling import regular_polygon
 
 from scenes import many_lights_scene, translate
-from checks import assert_within_bound, render_pair
-from test_lightcuts import pixel_errors, random_points
+from checks import assert_within_bound, relative_errors, render_pair
+from test_lightcuts import random_points
 
 
 def leaves_under(tree, node):
@@ -65,7 +65,7 @@ def test_mdlc_within_twice_the_error_ratio(case):
     else:
         scene, spp = dof_scene(3000, 24, 18), 32
     cuts, exact = render_pair(scene, "MDLC", spp)
-    err = pixel_errors(cuts, exact)
+    err = relative_errors(cuts, exact)
     assert len(err) > 0.9 * 24 * 18
     assert np.quantile(err, 0.99) <= 2 * 0.02
     s = cuts.stats
@@ -151,7 +151,7 @@ def test_time_within_twice_the_error_ratio(move_light):
     scene = moving_scene(2000, 24, 18, instants=8, move_light=move_light)
     for method in ("MDLC", "LIGHTCUTS"):
         cuts, exact = render_pair(scene, method, 32)
-        err = pixel_errors(cuts, exact)
+        err = relative_errors(cuts, exact)
         assert np.quantile(err, 0.99) <= 2 * 0.02, method
         assert_within_bound(cuts, exact)
 
