@@ -72,16 +72,11 @@ def missing_panels(names) -> list:
             if not set((entry,) if isinstance(entry, str) else entry) & set(names)]
 
 
-#: Sampling presets: Final is the defaults; Preview trades accuracy for a
-#: quick look (a looser error ratio, fewer eye samples, light points and paths).
-PRESETS = {
-    "PREVIEW": dict(error_ratio=0.05, eye_samples=4, area_light_samples=16,
-                    sphere_light_samples=8, sun_samples=8, emission_samples=256,
-                    world_samples=256, indirect_paths=2000),
-    "FINAL": dict(error_ratio=0.02, eye_samples=16, area_light_samples=64,
-                  sphere_light_samples=16, sun_samples=16, emission_samples=1024,
-                  world_samples=1024, indirect_paths=10000),
-}
+#: Sampling presets: Preview trades accuracy for a quick look (a looser
+#: error ratio, fewer eye samples, light points and paths); Final sets the
+#: same settings back to their defaults.
+PREVIEW = dict(error_ratio=0.05, eye_samples=4, area_light_samples=16, sphere_light_samples=8,
+               sun_samples=8, emission_samples=256, world_samples=256, indirect_paths=2000)
 
 
 class MDLC_OT_sampling_preset(bpy.types.Operator):
@@ -95,12 +90,15 @@ class MDLC_OT_sampling_preset(bpy.types.Operator):
         ("FINAL", "Final", "The defaults: 2% error ratio, 16 eye samples")])
 
     def execute(self, context):
-        for name, value in PRESETS[self.preset].items():
-            setattr(context.scene.mdlc, name, value)
+        s = context.scene.mdlc
+        for name, value in PREVIEW.items():
+            setattr(s, name, value if self.preset == "PREVIEW"
+                    else s.bl_rna.properties[name].default)
         return {"FINISHED"}
 
 
-class _SamplingPanel:
+class _MDLCPanel:
+    """MDLC's own Properties panels (bl_context: the tab, render by default)."""
     bl_space_type = "PROPERTIES"
     bl_region_type = "WINDOW"
     bl_context = "render"
@@ -111,7 +109,7 @@ class _SamplingPanel:
         return context.engine == ENGINE
 
 
-class MDLC_PT_sampling(_SamplingPanel, bpy.types.Panel):
+class MDLC_PT_sampling(_MDLCPanel, bpy.types.Panel):
     bl_label = "Sampling"
 
     def draw(self, context):
@@ -126,7 +124,7 @@ class MDLC_PT_sampling(_SamplingPanel, bpy.types.Panel):
         layout.prop(s, "seed")
 
 
-class MDLC_PT_sampling_cuts(_SamplingPanel, bpy.types.Panel):
+class MDLC_PT_sampling_cuts(_MDLCPanel, bpy.types.Panel):
     bl_label = "Cuts"
     bl_parent_id = "MDLC_PT_sampling"
 
@@ -140,7 +138,7 @@ class MDLC_PT_sampling_cuts(_SamplingPanel, bpy.types.Panel):
         layout.prop(s, "max_cut")
 
 
-class MDLC_PT_sampling_lights(_SamplingPanel, bpy.types.Panel):
+class MDLC_PT_sampling_lights(_MDLCPanel, bpy.types.Panel):
     bl_label = "Light Points"
     bl_parent_id = "MDLC_PT_sampling"
 
@@ -155,7 +153,7 @@ class MDLC_PT_sampling_lights(_SamplingPanel, bpy.types.Panel):
         col.prop(s, "world_samples", text="World")
 
 
-class MDLC_PT_sampling_indirect(_SamplingPanel, bpy.types.Panel):
+class MDLC_PT_sampling_indirect(_MDLCPanel, bpy.types.Panel):
     bl_label = "Indirect Light"
     bl_parent_id = "MDLC_PT_sampling"
 
@@ -170,7 +168,7 @@ class MDLC_PT_sampling_indirect(_SamplingPanel, bpy.types.Panel):
         sub.prop(s, "indirect_clamp", text="Clamp")
 
 
-class MDLC_PT_pixel_filter(_SamplingPanel, bpy.types.Panel):
+class MDLC_PT_pixel_filter(_MDLCPanel, bpy.types.Panel):
     bl_label = "Pixel Filter"
     bl_parent_id = "MDLC_PT_sampling"
 
@@ -187,18 +185,15 @@ class MDLC_PT_pixel_filter(_SamplingPanel, bpy.types.Panel):
         col.prop(cycles, "filter_width", text="Width")
 
 
-class MDLC_LIGHT_PT_light(bpy.types.Panel):
+class MDLC_LIGHT_PT_light(_MDLCPanel, bpy.types.Panel):
     """The light settings MDLC reads (Cycles' light panel also shows its own
     bounce, shadow and sampling options, which MDLC ignores)."""
     bl_label = "Light"
-    bl_space_type = "PROPERTIES"
-    bl_region_type = "WINDOW"
     bl_context = "data"
-    COMPAT_ENGINES = {ENGINE}
 
     @classmethod
     def poll(cls, context):
-        return context.engine == ENGINE and context.light is not None
+        return super().poll(context) and context.light is not None
 
     def draw(self, context):
         light = context.light
@@ -239,16 +234,9 @@ class MDLC_LIGHT_PT_light(bpy.types.Panel):
             col.prop(light, "show_cone")
 
 
-class MDLC_PT_passes(bpy.types.Panel):
+class MDLC_PT_passes(_MDLCPanel, bpy.types.Panel):
     bl_label = "Passes"
-    bl_space_type = "PROPERTIES"
-    bl_region_type = "WINDOW"
     bl_context = "view_layer"
-    COMPAT_ENGINES = {ENGINE}
-
-    @classmethod
-    def poll(cls, context):
-        return context.engine == ENGINE
 
     def draw(self, context):
         vl = context.view_layer

@@ -47,8 +47,9 @@ def test_sampling_presets():
     assert s.eye_samples == 4 and s.error_ratio == pytest.approx(0.05)
     assert s.indirect_paths < s.bl_rna.properties["indirect_paths"].default
     bpy.ops.mdlc.sampling_preset(preset="FINAL")
-    for name in ui.PRESETS["FINAL"]:
+    for name in ui.PREVIEW:
         assert getattr(s, name) == pytest.approx(s.bl_rna.properties[name].default), name
+    assert s.eye_samples == 16 and s.error_ratio == pytest.approx(0.02)
 
 
 def test_sampling_sub_panels():
