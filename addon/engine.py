@@ -4,9 +4,7 @@ import traceback
 
 import bpy
 import mdlc_core
-from mdlc_core.product_cut import CutSettings
-from mdlc_core.lights import LightSampling
-from mdlc_core.vpl import VPLSettings
+from mdlc_core.settings import CutSettings, LightSampling, VPLSettings
 
 from . import passes
 from .export import ExportError, export_scene

@@ -154,7 +154,7 @@ def test_nan_from_the_core_is_reported(scene, monkeypatch):
     def poisoned(self, px, py):
         out = band(self, px, py)
         if len(px) and px[0] == 0 and py[0] == 0:
-            out["rgb"][0] = np.nan
+            out.rgb[0] = np.nan
         return out
 
     monkeypatch.setattr(mdlc_core.Renderer, "_band", poisoned)

@@ -7,7 +7,7 @@ import pytest
 import bpy
 
 from addon.export.camera import export_camera, render_size
-from mdlc_core.camera import CameraModel
+from mdlc_core.camera.model import CameraModel
 
 CASES = [
     # (type, sensor_fit, resolution, pixel aspect, shift)

@@ -10,6 +10,7 @@ network. The test is skipped only when pip cannot reach the package index.
 from __future__ import annotations
 
 import importlib.util
+import io
 import json
 import os
 import subprocess
@@ -181,6 +182,17 @@ def test_extension_zip_installs_and_renders(tmp_path):
                 or n.startswith("tests/") or "/tests/" in n]
     wheels = sorted(n for n in names if n.startswith("wheels/"))
     assert [w.split("-")[0] for w in wheels] == ["wheels/embreex", "wheels/mdlc_core", "wheels/openexr"]
+    # The core's wheel holds every module of the checkout's core, its
+    # sub-packages (one per pipeline stage) included.
+    core_wheel = next(w for w in wheels if w.startswith("wheels/mdlc_core-"))
+    with zipfile.ZipFile(zip_path) as zf:
+        wheel = zipfile.ZipFile(io.BytesIO(zf.read(core_wheel)))
+    bundled = sorted(n for n in wheel.namelist() if n.endswith(".py"))
+    core = os.path.join(REPO, "core")
+    checkout = sorted(os.path.relpath(os.path.join(root, f), core).replace(os.sep, "/")
+                      for root, _, files in os.walk(os.path.join(core, "mdlc_core"))
+                      for f in files if f.endswith(".py"))
+    assert bundled == checkout, sorted(set(checkout) ^ set(bundled))
 
     probe = tmp_path / "probe.py"
     probe.write_text(PROBE)

@@ -198,8 +198,8 @@ def _stages(depsgraph, t_entry):
     triangles)}, instance count), t_entry). CPU time is of the whole process
     (all threads)."""
     from addon.export import export_scene
-    from mdlc_core.geometry import build_geometry
-    from mdlc_core.tracer import Tracer
+    from mdlc_core.trace.geometry import build_geometry
+    from mdlc_core.trace.tracer import Tracer
 
     clock = [(time.perf_counter(), time.process_time())]
 
@@ -244,7 +244,7 @@ def _run_once():
 def _profile(top: int = 25):
     """cProfile export_scene + build_geometry on the render depsgraph."""
     from addon.export import export_scene
-    from mdlc_core.geometry import build_geometry
+    from mdlc_core.trace.geometry import build_geometry
 
     def job(depsgraph, t_entry):
         _evaluate_deferred(depsgraph)

@@ -24,13 +24,13 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "core", "tests"))
 import mdlc_core as m  # noqa: E402
 from checks import relative_errors  # noqa: E402
-from mdlc_core.gather import pixel_sample_positions, trace_eye_samples  # noqa: E402
-from mdlc_core.heap_cut import heap_cuts  # noqa: E402
-from mdlc_core.light_tree import build_light_tree  # noqa: E402
-from mdlc_core.product_cut import CutSettings, shade_lightcuts  # noqa: E402
-from mdlc_core.render import shading_points  # noqa: E402
+from mdlc_core.cuts.heap import heap_cuts  # noqa: E402
+from mdlc_core.cuts.refine import shade_lightcuts  # noqa: E402
+from mdlc_core.gather.eye import pixel_sample_positions, trace_eye_samples  # noqa: E402
+from mdlc_core.gather.points import shading_points  # noqa: E402
+from mdlc_core.lights.tree import build_light_tree  # noqa: E402
 from mdlc_core.scene import LUMINANCE  # noqa: E402
-from mdlc_core.vpl import VPLSettings  # noqa: E402
+from mdlc_core.settings import CutSettings, VPLSettings  # noqa: E402
 from scenes import many_lights_scene  # noqa: E402
 
 EPS = CutSettings().error_ratio

@@ -32,7 +32,7 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "core", "tests"))
 import mdlc_core as m  # noqa: E402
 from checks import relative_errors  # noqa: E402
-from mdlc_core.product_cut import CutSettings  # noqa: E402
+from mdlc_core.settings import CutSettings  # noqa: E402
 from scenes import many_lights_scene  # noqa: E402
 from test_mdlc import dof_scene, moving_scene  # noqa: E402
 

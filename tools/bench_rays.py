@@ -35,10 +35,11 @@ import time
 import numpy as np
 
 import mdlc_core
-from mdlc_core import exact, parallel
-from mdlc_core.lights import LightSampling
+from mdlc_core import parallel
+from mdlc_core.cuts import exact
 from mdlc_core.scene import Camera, Instance, Light, Material, Mesh, Scene
-from mdlc_core.tracer import Tracer
+from mdlc_core.settings import LightSampling
+from mdlc_core.trace.tracer import Tracer
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "core", "tests"))
 from scenes import look_at  # noqa: E402
@@ -252,7 +253,7 @@ def main(argv=None) -> int:
     ap.add_argument("--spp", type=int, default=16, help="pixel samples (default 16)")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--pairs-per-block", type=int,
-                    help="override mdlc_core.exact.PAIRS_PER_BLOCK (gather/light pairs per "
+                    help="override mdlc_core.cuts.exact.PAIRS_PER_BLOCK (gather/light pairs per "
                          "shadow-ray batch) to see how the stage copes with smaller batches")
     ap.add_argument("--max-foreign", type=float, default=0.2,
                     help="redo a repeat while other processes used more cores than this "

@@ -21,7 +21,7 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "core", "tests"))
 import mdlc_core as m  # noqa: E402
 from mdlc_core.scene import LUMINANCE  # noqa: E402
-from mdlc_core.vpl import VPLSettings  # noqa: E402
+from mdlc_core.settings import VPLSettings  # noqa: E402
 from scenes import corner_scene, integrating_sphere  # noqa: E402
 
 CLAMPS = (0.001, 0.01, 0.05, 0.1, 0.2)

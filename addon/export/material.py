@@ -10,9 +10,9 @@ from an Emission shader or Principled 'Emission Color' x 'Emission Strength'
 with a warning. Missing images render magenta, as in Cycles.
 """
 import numpy as np
-from mdlc_core.materials import SHARP_ROUGHNESS
+from mdlc_core.bsdf.materials import SHARP_ROUGHNESS
+from mdlc_core.bsdf.textures import srgb_to_linear
 from mdlc_core.scene import Material, Texture
-from mdlc_core.textures import srgb_to_linear
 
 MISSING_TEXTURE = np.array([1.0, 0.0, 1.0], np.float32)
 _SHADERS = {"BSDF_PRINCIPLED": "Base Color", "BSDF_DIFFUSE": "Color"}

@@ -5,7 +5,7 @@ Conventions used throughout the core:
 - Colours are scene-linear RGB (Blender's working space, linear Rec.709).
 - Matrices are 4x4 float64, column vectors (p_world = M @ [p, 1]).
 - Light powers are in Blender's units (watts; sun: irradiance in W/m^2);
-  `mdlc_core.lights` turns them into light points.
+  `mdlc_core.lights.scene_lights` turns them into light points.
 """
 from __future__ import annotations
 

@@ -4,8 +4,8 @@ the tests that break them on purpose, test_checks_fail.py)."""
 import numpy as np
 
 import mdlc_core as m
-from mdlc_core.product_cut import CutSettings
 from mdlc_core.scene import LUMINANCE
+from mdlc_core.settings import CutSettings
 
 
 def luminance(out) -> np.ndarray:

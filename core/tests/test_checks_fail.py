@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 import mdlc_core as m
-from mdlc_core.product_cut import CutSettings, PairBounds, PairTerms
+from mdlc_core.cuts.bounds import PairBounds
+from mdlc_core.cuts.refine import PairTerms
+from mdlc_core.settings import CutSettings
 from checks import assert_within_bound, relative_errors, render_pair
 from scenes import corner_scene, many_lights_scene
 
@@ -58,7 +60,7 @@ def test_an_injected_nan_is_counted(monkeypatch):
     def poisoned(self, px, py):
         out = band(self, px, py)
         if len(px) and px[0] == 0 and py[0] == 0:
-            out["rgb"][0] = np.nan
+            out.rgb[0] = np.nan
         return out
 
     monkeypatch.setattr(m.Renderer, "_band", poisoned)

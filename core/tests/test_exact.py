@@ -4,12 +4,13 @@ import numpy as np
 import pytest
 
 import mdlc_core as m
-from mdlc_core.exact import shade_exact
-from mdlc_core.geometry import build_geometry
-from mdlc_core.lights import LightSampling, discretise_lights
-from mdlc_core.shading import ShadingPoints, shading_terms
-from mdlc_core.tracer import Tracer, offset_origins
-from mdlc_core.vpl import VPLSettings
+from mdlc_core.cuts.exact import shade_exact
+from mdlc_core.cuts.pair_terms import shading_terms
+from mdlc_core.gather.points import ShadingPoints
+from mdlc_core.lights.scene_lights import discretise_lights
+from mdlc_core.settings import LightSampling, VPLSettings
+from mdlc_core.trace.geometry import build_geometry
+from mdlc_core.trace.tracer import Tracer, offset_origins
 from scenes import corner_scene, floor_scene, plane, translate
 
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import mdlc_core as m
-from mdlc_core.vpl import VPLSettings
+from mdlc_core.settings import VPLSettings
 from scenes import integrating_sphere, many_lights_scene
 
 

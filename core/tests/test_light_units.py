@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 import mdlc_core as m
-from mdlc_core.lights import LightSampling, discretise_lights
+from mdlc_core.lights.scene_lights import discretise_lights
+from mdlc_core.settings import LightSampling
 from scenes import centre, floor_scene, translate
 
 A = 0.5
@@ -68,7 +69,7 @@ def test_sun_irradiance_and_angle():
 def test_spot_cone_and_blend():
     """Inside the cone a spot equals a point light of the same power; the
     blend region follows Cycles' smoothstep; outside it is dark."""
-    from mdlc_core.shading import spot_attenuation
+    from mdlc_core.cuts.pair_terms import spot_attenuation
     cos_half = np.cos(0.4)
     smooth = 1 / ((1 - cos_half) * 0.2)
     angles = np.array([0.0, 0.3, 0.39, 0.41])

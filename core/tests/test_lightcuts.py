@@ -4,15 +4,17 @@ import numpy as np
 import pytest
 
 import mdlc_core as m
-from mdlc_core.bounds import NodeBounds
-from mdlc_core.exact import shade_exact
-from mdlc_core.gather_tree import point_trees
-from mdlc_core.heap_cut import heap_cuts
-from mdlc_core.light_tree import build_light_tree
+from mdlc_core.cuts.bounds import NodeBounds, PairBounds
+from mdlc_core.cuts.exact import shade_exact
+from mdlc_core.cuts.heap import heap_cuts
+from mdlc_core.cuts.pair_terms import shading_terms
+from mdlc_core.cuts.refine import shade_lightcuts
+from mdlc_core.gather.points import ShadingPoints
+from mdlc_core.gather.tree import point_trees
+from mdlc_core.lights.points import DIRECTIONAL, OMNI, ORIENTED, LightPoints, make_points
+from mdlc_core.lights.tree import build_light_tree
 from mdlc_core.scene import LUMINANCE
-from mdlc_core.product_cut import CutSettings, PairBounds, shade_lightcuts
-from mdlc_core.lights import DIRECTIONAL, OMNI, ORIENTED, LightPoints, make_points
-from mdlc_core.shading import ShadingPoints, shading_terms
+from mdlc_core.settings import CutSettings
 from checks import assert_within_bound, luminance, relative_errors, render_pair
 from scenes import floor_scene, many_lights_scene, translate
 

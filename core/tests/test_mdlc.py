@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 import mdlc_core as m
-from mdlc_core.camera import CameraModel
-from mdlc_core.gather_tree import build_gather_trees
-from mdlc_core.product_cut import CutSettings
+from mdlc_core.camera.model import CameraModel
+from mdlc_core.gather.tree import build_gather_trees
 from mdlc_core.sampling import regular_polygon
+from mdlc_core.settings import CutSettings
 
 from scenes import many_lights_scene, translate
 from checks import assert_within_bound, relative_errors, render_pair

@@ -1,5 +1,5 @@
 """Shadow rays of smooth-shaded coarse meshes (Cycles' shadow-terminator
-geometry offset, mdlc_core.shadow)."""
+geometry offset, mdlc_core.trace.shadow)."""
 import numpy as np
 import pytest
 

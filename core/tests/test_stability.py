@@ -7,8 +7,7 @@ import numpy as np
 import pytest
 
 import mdlc_core as m
-from mdlc_core.product_cut import CutSettings
-from mdlc_core.vpl import VPLSettings
+from mdlc_core.settings import CutSettings, VPLSettings
 from checks import assert_within_bound, luminance, relative_errors, render_pair
 from scenes import corner_scene, many_lights_scene
 

@@ -28,14 +28,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import Geometry
-from .lights import DIRECTIONAL, NO_SPOT, OMNI, ORIENTED, LightPoints, make_points
-from .materials import MaterialTable
-from .sampling import cone_directions, cosine_hemisphere, rng, to_frames
-from .scene import LUMINANCE
-from .shading import spot_attenuation, spread_attenuation
-from .surface import surface_hits
-from .tracer import Tracer, offset_origins, surface_steps
+from ..bsdf.materials import MaterialTable
+from ..cuts.pair_terms import spot_attenuation, spread_attenuation
+from ..sampling import cone_directions, cosine_hemisphere, rng, to_frames
+from ..scene import LUMINANCE
+from ..trace.geometry import Geometry
+from ..trace.surface import surface_hits
+from ..trace.tracer import Tracer, offset_origins, surface_steps
+from .points import DIRECTIONAL, NO_SPOT, OMNI, ORIENTED, LightPoints, make_points
 
 VPL_SOURCE = -3  # LightPoints.source of virtual point lights
 

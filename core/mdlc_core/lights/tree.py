@@ -13,7 +13,7 @@ Gather points use the R independent sets in turn: the error a fixed
 representative makes is then different for neighbouring samples and averages
 out within a pixel instead of lying on the image as a fixed pattern.
 
-Two builders, measured in tools/bench_light_tree.py:
+Two builders, measured in tools/bench_lightcuts.py:
 - "agglomerative": parallel locally-ordered clustering (Walter et al. 2008,
   Meister and Bittner 2018): clusters in Morton order, each one's nearest
   neighbour under the Lightcuts metric I (diag^2 + c^2 (1 - cos half)^2)
@@ -27,9 +27,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .lights import DIRECTIONAL, KINDS, ORIENTED, LightPoints
-from .sampling import rng
-from .scene import LUMINANCE
+from ..sampling import rng
+from ..scene import LUMINANCE
+from .points import DIRECTIONAL, KINDS, ORIENTED, LightPoints
 
 WINDOW = 8  # agglomerative: neighbours searched on each side in Morton order
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .scene import Texture
+from ..scene import Texture
 
 
 def sample(tex: Texture, uv: np.ndarray) -> np.ndarray:

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .sampling import concentric_disk, regular_polygon
-from .scene import Camera
+from ..sampling import concentric_disk, regular_polygon
+from ..scene import Camera
 
 
 def _unit_columns(matrix: np.ndarray) -> np.ndarray:

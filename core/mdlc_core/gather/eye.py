@@ -15,14 +15,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .camera import CameraModel
-from .geometry import Geometry
-from .materials import MIRROR, ROUGH, MaterialTable
-from .pixel_filter import PixelFilter
-from .sampling import rng, stratified_square
-from .shadow import terminator_offsets
-from .surface import surface_hits
-from .tracer import Tracer, offset_origins
+from ..bsdf.materials import MIRROR, ROUGH, MaterialTable
+from ..camera.model import CameraModel
+from ..camera.pixel_filter import PixelFilter
+from ..sampling import rng, stratified_square
+from ..trace.geometry import Geometry
+from ..trace.shadow import terminator_offsets
+from ..trace.surface import surface_hits
+from ..trace.tracer import Tracer, offset_origins
 
 MAX_SPECULAR_BOUNCES = 8  # mirror and glass bounces an eye ray follows
 
@@ -37,10 +37,10 @@ class EyeSamples:
     hit: bool; for hits: position, normal (shading, facing the eye),
     geometric_normal (facing the eye), albedo (the diffuse lobe's
     reflectance), specular_f0, specular_white, alpha (the specular lobe's
-    weights and GGX roughness, materials.SurfaceLobes), emission (radiance the
+    weights and GGX roughness, bsdf.materials.SurfaceLobes), emission (radiance the
     surface emits towards the eye), depth (view-axis distance), holdout (bool),
     terminator and terminator_cutoff (the shadow-terminator offset of the
-    hit, shadow.terminator_offsets, and its object's cutoff, 0: off).
+    hit, trace.shadow.terminator_offsets, and its object's cutoff, 0: off).
     Rays that met mirrors or glass continue: origin, direction, t, hit and
     the hit attributes are of the last segment, throughput (N, 3) the
     reflectances met on the way; covered (the first ray hit something),

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .scene import Instance, Scene, at_instants
+from ..scene import Instance, Scene, at_instants
 
 
 @dataclass

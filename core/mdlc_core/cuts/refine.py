@@ -12,8 +12,9 @@ is the group's; A's set is picked by the light representative). The cut
 starts at (gather root, light root) per light tree and is refined in rounds, vectorised over all groups of a band:
 every pair whose error bound exceeds error_ratio * max(group estimate,
 floor) (for MDLC's pixels also times min(1, sqrt(pixel_pairs / cut size)),
-CutSettings) is split on one side, the side whose cluster looks larger from the
-other (angular size of the box plus normal or mirror cone). The child that
+settings.CutSettings; the bounds are bounds.PairBounds) is split on one
+side, the side whose cluster looks larger from the other (angular size of
+the box plus normal or mirror cone). The child that
 keeps both representatives keeps u; the other child costs one pair
 evaluation and one shadow ray, and all of a round's shadow rays go to
 Embree in one batch. Pairs of two leaves are exact and leave the working
@@ -29,38 +30,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .bounds import NodeBounds
-from .gather_tree import GatherTree, point_trees
-from .light_tree import LightTree
-from .lights import DIRECTIONAL, LightPoints
-from .microfacet import max_d, max_k
-from .sampling import frames
-from .scene import LUMINANCE
-from .shading import ShadingPoints, shading_terms
-from .shadow import shadow_rays
-from .tracer import Tracer, surface_steps
-
-
-@dataclass
-class CutSettings:
-    """error_ratio: largest error bound of a cut pair relative to the
-    group's estimate; floor: radiance (W/(m^2 sr), display white = 1) below
-    which the threshold is taken relative to the floor instead, so black
-    regions do not refine to the limit; max_cut: most pairs per cut (per
-    pixel, or per gather point for Lightcuts); representatives: independent
-    representative sets in the light tree; pixel_pairs: MDLC's pairs may
-    keep a bound of error_ratio x the pixel's estimate x min(1,
-    sqrt(pixel_pairs / cut size)): a pixel's error is the sum of the errors
-    of its cut's pairs, which grows like the square root of their number
-    (one cut per pixel replaces the cuts of its gather points, whose errors
-    averaged out). Calibrated in tools/bench_mdlc.py so that 99% of pixels
-    stay within 2x error_ratio of the exact sum."""
-    error_ratio: float = 0.02
-    floor: float = 1e-3
-    max_cut: int = 4000
-    representatives: int = 8
-    pixel_pairs: float = 20.0
-
+from ..gather.points import ShadingPoints
+from ..gather.tree import GatherTree, point_trees
+from ..lights.points import LightPoints
+from ..lights.tree import LightTree
+from ..scene import LUMINANCE
+from ..settings import CutSettings
+from ..trace.shadow import shadow_rays
+from ..trace.tracer import Tracer, surface_steps
+from .bounds import NodeBounds, PairBounds
+from .pair_terms import shading_terms
 
 
 BEST_FIRST = 0.125  # a round splits the pairs within this factor of the group's largest bound
@@ -102,58 +81,6 @@ class PairTerms:
                                       self.lights.position[light[lit]])
             u[lit[self.tracer.occluded(o, wl, tmax, pts.time[j])]] = 0.0
         return u, traced
-
-
-class PairBounds:
-    """Bounds of (gather node, light node) pairs in luminance of the radiance
-    contribution: G_ub * sum over lobes of lobe_ub * (I_B . strength_A,lobe),
-    with the diffuse lobe bounded by the normal cone's cosine and the GGX
-    lobes by D over the mirror cone and alpha range, 1 / (4 min n.wo) and
-    the largest Schlick factor."""
-
-    def __init__(self, gather: GatherTree, node_bounds: NodeBounds):
-        self.gather, self.nodes = gather, node_bounds
-        self.weight = gather.strength * LUMINANCE  # (N, L, 3)
-        self.centre = 0.5 * (gather.lo + gather.hi)
-        self.half = 0.5 * (gather.hi - gather.lo)
-        self.diagonal = 2.0 * np.linalg.norm(self.half, axis=1)
-        self.normal_frame = frames(gather.normal_axis)
-        if gather.glossy:
-            cos_o = np.maximum(gather.cos_o_min, 1e-6)
-            self.mirror_frame = frames(gather.mirror_axis)
-            self.spec_scale = 1.0 / (4.0 * cos_o)
-            self.k_max = max_k(cos_o)
-
-    def __call__(self, gn: np.ndarray, node: np.ndarray) -> np.ndarray:
-        t, g = self.nodes.tree, self.gather
-        cones = [(self.normal_frame[gn], g.normal_half[gn])]
-        if g.glossy:
-            cones.append((self.mirror_frame[gn], g.mirror_half[gn]))
-        geo, cosines = self.nodes.terms(self.centre[gn], self.half[gn], cones, node)
-        intensity = t.intensity[node]
-        m = cosines[0] * np.einsum("pi,pi->p", intensity, self.weight[gn, 0])
-        if g.glossy:
-            d = max_d(cosines[1], g.alpha_lo[gn], g.alpha_hi[gn]) * self.spec_scale[gn]
-            d = np.where(cosines[0] > 0, d, 0.0)
-            m += d * (np.einsum("pi,pi->p", intensity, self.weight[gn, 1])
-                      + self.k_max[gn] * np.einsum("pi,pi->p", intensity, self.weight[gn, 2]))
-        return geo * m
-
-    def gather_is_wider(self, gn: np.ndarray, node: np.ndarray) -> np.ndarray:
-        """Which side of each pair to split: True where the gather cluster
-        subtends the larger angle (its box seen from the light box, plus its
-        normal and mirror cones) than the light cluster seen from it."""
-        t, g = self.nodes.tree, self.gather
-        light_diag, gather_diag = self.nodes.diagonal[node], self.diagonal[gn]
-        dist = np.linalg.norm(self.nodes.centre[node] - self.centre[gn], axis=1)
-        dist = np.maximum(dist, 0.5 * (light_diag + gather_diag) + 1e-12)
-        directional = t.kind[node] == DIRECTIONAL
-        cone = g.normal_half[gn]
-        if g.glossy:
-            cone = cone + g.mirror_half[gn]
-        gather_angle = np.where(directional, 0.0, gather_diag / dist) + cone
-        light_angle = np.where(directional, light_diag, light_diag / dist)
-        return gather_angle > light_angle
 
 
 def shade_cuts(points: ShadingPoints, gather: GatherTree, floor: np.ndarray,

@@ -1,9 +1,11 @@
 """Conservative upper bounds of a light-tree node's contribution to a gather
-point (Lightcuts 2005, section 4.1): I_C * M_ub * G_ub with V_ub = 1.
+point (Lightcuts 2005, section 4.1): I_C * M_ub * G_ub with V_ub = 1
+(NodeBounds), and of a gather-tree node's with a light-tree node's, the
+pairs of the product graph (PairBounds).
 
 Every bound holds for every light position in the node's box and every
 emission normal in its cone, so a cluster can never hide more light than
-its bound; tests/test_bounds.py checks this against brute force.
+its bound; core/tests/test_lightcuts.py checks this against brute force.
 
 Angles are bounded with boxes: the largest cosine between a unit axis and
 any vector in a box is found by expressing the box in a frame whose z is
@@ -15,9 +17,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .light_tree import LightTree
-from .lights import DIRECTIONAL, ORIENTED
-from .sampling import frames
+from ..bsdf.microfacet import max_d, max_k
+from ..gather.tree import GatherTree
+from ..lights.points import DIRECTIONAL, ORIENTED
+from ..lights.tree import LightTree
+from ..sampling import frames
+from ..scene import LUMINANCE
 
 _BIG = 1e30  # stands for an unbounded factor (a gather point inside a light box)
 
@@ -90,3 +95,55 @@ class NodeBounds:
             emit = widen(c, t.half[nd])
             g[oriented] *= emit * t.emit_max[nd]
         return g, cosines
+
+
+class PairBounds:
+    """Bounds of (gather node, light node) pairs in luminance of the radiance
+    contribution: G_ub * sum over lobes of lobe_ub * (I_B . strength_A,lobe),
+    with the diffuse lobe bounded by the normal cone's cosine and the GGX
+    lobes by D over the mirror cone and alpha range, 1 / (4 min n.wo) and
+    the largest Schlick factor."""
+
+    def __init__(self, gather: GatherTree, node_bounds: NodeBounds):
+        self.gather, self.nodes = gather, node_bounds
+        self.weight = gather.strength * LUMINANCE  # (N, L, 3)
+        self.centre = 0.5 * (gather.lo + gather.hi)
+        self.half = 0.5 * (gather.hi - gather.lo)
+        self.diagonal = 2.0 * np.linalg.norm(self.half, axis=1)
+        self.normal_frame = frames(gather.normal_axis)
+        if gather.glossy:
+            cos_o = np.maximum(gather.cos_o_min, 1e-6)
+            self.mirror_frame = frames(gather.mirror_axis)
+            self.spec_scale = 1.0 / (4.0 * cos_o)
+            self.k_max = max_k(cos_o)
+
+    def __call__(self, gn: np.ndarray, node: np.ndarray) -> np.ndarray:
+        t, g = self.nodes.tree, self.gather
+        cones = [(self.normal_frame[gn], g.normal_half[gn])]
+        if g.glossy:
+            cones.append((self.mirror_frame[gn], g.mirror_half[gn]))
+        geo, cosines = self.nodes.terms(self.centre[gn], self.half[gn], cones, node)
+        intensity = t.intensity[node]
+        m = cosines[0] * np.einsum("pi,pi->p", intensity, self.weight[gn, 0])
+        if g.glossy:
+            d = max_d(cosines[1], g.alpha_lo[gn], g.alpha_hi[gn]) * self.spec_scale[gn]
+            d = np.where(cosines[0] > 0, d, 0.0)
+            m += d * (np.einsum("pi,pi->p", intensity, self.weight[gn, 1])
+                      + self.k_max[gn] * np.einsum("pi,pi->p", intensity, self.weight[gn, 2]))
+        return geo * m
+
+    def gather_is_wider(self, gn: np.ndarray, node: np.ndarray) -> np.ndarray:
+        """Which side of each pair to split: True where the gather cluster
+        subtends the larger angle (its box seen from the light box, plus its
+        normal and mirror cones) than the light cluster seen from it."""
+        t, g = self.nodes.tree, self.gather
+        light_diag, gather_diag = self.nodes.diagonal[node], self.diagonal[gn]
+        dist = np.linalg.norm(self.nodes.centre[node] - self.centre[gn], axis=1)
+        dist = np.maximum(dist, 0.5 * (light_diag + gather_diag) + 1e-12)
+        directional = t.kind[node] == DIRECTIONAL
+        cone = g.normal_half[gn]
+        if g.glossy:
+            cone = cone + g.mirror_half[gn]
+        gather_angle = np.where(directional, 0.0, gather_diag / dist) + cone
+        light_angle = np.where(directional, light_diag, light_diag / dist)
+        return gather_angle > light_angle

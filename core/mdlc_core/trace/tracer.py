@@ -11,7 +11,7 @@ import threading
 import numpy as np
 from embreex import mesh_construction, rtcore_scene
 
-from .parallel import MIN_RANGE, cores_for_batch, map_ranges, split_ranges
+from ..parallel import MIN_RANGE, cores_for_batch, map_ranges, split_ranges
 
 MISS = -1
 RAY_EPSILON = 2e-5  # origin offset per unit of coordinate magnitude

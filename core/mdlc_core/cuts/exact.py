@@ -5,10 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .lights import LightPoints
-from .shading import ShadingPoints, shading_terms
-from .shadow import shadow_rays
-from .tracer import Tracer, surface_steps
+from ..gather.points import ShadingPoints
+from ..lights.points import LightPoints
+from ..trace.shadow import shadow_rays
+from ..trace.tracer import Tracer, surface_steps
+from .pair_terms import shading_terms
 
 PAIRS_PER_BLOCK = 1 << 18
 

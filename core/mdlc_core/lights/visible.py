@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .lights import emitter_area, spot_parameters, spread_parameters
-from .scene import Light
-from .shading import spot_attenuation, spread_attenuation
+from ..cuts.pair_terms import spot_attenuation, spread_attenuation
+from ..scene import Light
+from .scene_lights import emitter_area, spot_parameters, spread_parameters
 
 
 def _spot(light: Light, to_point: np.ndarray) -> np.ndarray:

@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import Geometry
-from .lights import ORIENTED, LightPoints, make_points
-from .materials import MaterialTable
-from .sampling import rng, stratified_square
-from .scene import LUMINANCE
-from .tracer import surface_steps
+from ..bsdf.materials import MaterialTable
+from ..sampling import rng, stratified_square
+from ..scene import LUMINANCE
+from ..trace.geometry import Geometry
+from ..trace.tracer import surface_steps
+from .points import ORIENTED, LightPoints, make_points
 
 EMISSIVE_SOURCE = -1  # LightPoints.source of points from emissive surfaces
 

@@ -28,11 +28,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .light_tree import merge_cones
-from .microfacet import reflect
-from .sampling import rng
-from .scene import LUMINANCE
-from .shading import ShadingPoints
+from ..bsdf.microfacet import reflect
+from ..lights.tree import merge_cones
+from ..sampling import rng
+from ..scene import LUMINANCE
+from .points import ShadingPoints
 
 EMPTY = -1.0  # cone half-angle of an empty node
 

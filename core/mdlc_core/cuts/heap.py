@@ -1,8 +1,8 @@
 """The strict max-heap lightcut of Walter et al. 2005, one gather point at a
 time in plain Python: always refine the node of largest bound, stop when it
 is under error_ratio x max(estimate, floor) or the cut is full. Slow; it is
-the yardstick for the round-based refinement in product_cut.py (same bounds,
-same representatives), used by tests and tools/bench_lightcuts.py.
+the yardstick for the round-based refinement in cuts/refine.py (same
+bounds, same representatives), used by tests and tools/bench_lightcuts.py.
 """
 from __future__ import annotations
 
@@ -10,13 +10,14 @@ import heapq
 
 import numpy as np
 
-from .bounds import NodeBounds
-from .light_tree import LightTree
-from .gather_tree import point_trees
-from .product_cut import CutSettings, PairBounds, PairTerms
-from .lights import LightPoints
-from .shading import ShadingPoints
-from .tracer import Tracer
+from ..gather.points import ShadingPoints
+from ..gather.tree import point_trees
+from ..lights.points import LightPoints
+from ..lights.tree import LightTree
+from ..settings import CutSettings
+from ..trace.tracer import Tracer
+from .bounds import NodeBounds, PairBounds
+from .refine import PairTerms
 
 
 def heap_cuts(points: ShadingPoints, floor: np.ndarray, lights: LightPoints, tree: LightTree,

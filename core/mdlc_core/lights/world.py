@@ -10,10 +10,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import textures
-from .lights import DIRECTIONAL, LightPoints, LightSampling, make_points
-from .sampling import fibonacci_sphere, rng, stable_seed, stratified_square
-from .scene import LUMINANCE, Scene
+from ..bsdf import textures
+from ..sampling import fibonacci_sphere, rng, stable_seed, stratified_square
+from ..scene import LUMINANCE, Scene
+from ..settings import LightSampling
+from .points import DIRECTIONAL, LightPoints, make_points
 
 WORLD_SOURCE = -2  # LightPoints.source of the world's directional points
 

@@ -3,7 +3,7 @@
 M is a sum of lobes, each a scalar term times an RGB weight of the gather
 point (ShadingPoints.coefficient): the diffuse lobe max(0, n . w_i) with
 weight S_j albedo / pi and, for glossy points, the GGX terms s(1 - k) and
-s k with weights S_j F0 and S_j white (microfacet.py). G is
+s k with weights S_j F0 and S_j white (bsdf/microfacet.py). G is
 1 / max(d^2 + falloff_offset, min_distance2) for positional lights (times the emitter cosine
 and spread for ORIENTED points, the spot mask for spots) and 1 for
 DIRECTIONAL ones. The visibility V is traced separately by the caller.
@@ -17,53 +17,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from dataclasses import dataclass
-
-from .lights import DIRECTIONAL, NO_SPOT, ORIENTED, LightPoints
-from .microfacet import lobe_terms
-
-
-@dataclass
-class ShadingPoints:
-    """P gather points to light: position, normal (shading, facing the eye),
-    geometric_normal, wo (unit, towards the eye) (P, 3); alpha (P,) GGX
-    roughness; coefficient (P, L, 3) RGB weight of each lobe's term: L = 1
-    (diffuse only) or 3 (diffuse, specular F0, specular white); rep_set (P,)
-    which of the light tree's representative sets each point uses; time
-    (P,) its time instant (shadow rays are traced then); terminator (P, 3)
-    and terminator_cutoff (P,): where shadow rays of smooth-shaded surfaces
-    start near the terminator (shadow.py; None: flat, no offset)."""
-    position: np.ndarray
-    normal: np.ndarray
-    geometric_normal: np.ndarray
-    wo: np.ndarray
-    alpha: np.ndarray
-    coefficient: np.ndarray
-    rep_set: np.ndarray | None = None
-    time: np.ndarray | None = None
-    terminator: np.ndarray | None = None
-    terminator_cutoff: np.ndarray | None = None
-
-    def __post_init__(self):
-        if self.rep_set is None:
-            self.rep_set = np.zeros(len(self.position), np.int64)
-        if self.time is None:
-            self.time = np.zeros(len(self.position), np.int32)
-
-    def __len__(self) -> int:
-        return len(self.position)
-
-    def subset(self, idx: np.ndarray) -> "ShadingPoints":
-        smooth = self.terminator is not None
-        return ShadingPoints(self.position[idx], self.normal[idx], self.geometric_normal[idx],
-                             self.wo[idx], self.alpha[idx], self.coefficient[idx],
-                             self.rep_set[idx], self.time[idx],
-                             self.terminator[idx] if smooth else None,
-                             self.terminator_cutoff[idx] if smooth else None)
-
-    @property
-    def lobes(self) -> int:
-        return self.coefficient.shape[1]
+from ..bsdf.microfacet import lobe_terms
+from ..gather.points import ShadingPoints
+from ..lights.points import DIRECTIONAL, NO_SPOT, ORIENTED, LightPoints
 
 
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -1,12 +1,6 @@
-"""Light points: every Blender light discretised into points, in Cycles' units.
+"""Blender's lights discretised into light points (lights/points.py), in
+Cycles' units.
 
-Three kinds (Lightcuts 2005): OMNI (isotropic points), ORIENTED (cosine
-emitters: area-light samples, true-sphere samples), DIRECTIONAL (sun). Each
-point carries RGB `intensity`:
-- OMNI: radiant intensity, W/sr.
-- ORIENTED: radiant intensity along `normal`, W/sr; it falls off as the
-  cosine to the normal (and the area light's spread, if any).
-- DIRECTIONAL: irradiance, W/m^2, on a surface facing `direction`.
 A point light of P watts has intensity P / (4 pi) (Cycles' `eval_fac`,
 intern/cycles/scene/light.cpp); an area light of P watts has radiance
 P / (pi A); a sun of strength S gives irradiance S facing it. Spot masks and
@@ -14,96 +8,13 @@ spreads are per point, so a cluster of points stays a plain sum.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from .sampling import (concentric_disk, projected_disk_ball, stable_seed, stratified_square,
-                       to_frames, uniform_cone)
-from .scene import LUMINANCE, Light, at_instants
-
-OMNI, ORIENTED, DIRECTIONAL = 0, 1, 2
-KINDS = (OMNI, ORIENTED, DIRECTIONAL)
-NO_SPOT = -2.0  # spot_cos_half for points without a cone
-
-
-@dataclass
-class LightSampling:
-    """How many points each light becomes: the brightest light of each kind
-    gets `area`, `sphere` or `sun` points, the others in proportion to their
-    power (at least 1)."""
-    area: int = 64
-    sphere: int = 16
-    sun: int = 16
-    emission: int = 1024  # for all emissive surfaces of the scene together
-    world: int = 1024  # directions the world background becomes
-    seed: int = 0
-
-
-@dataclass
-class LightPoints:
-    """N light points as parallel arrays.
-
-    kind (N,) int8; position (N, 3) (DIRECTIONAL: unit vector towards the
-    light); normal (N, 3) emission axis for ORIENTED, else 0; intensity (N, 3);
-    falloff_offset (N,) m^2 added to d^2 (soft-falloff point lights);
-    spot_cos_half, spot_smooth (N,) and spot_to_local (N, 3, 3), the light's
-    inverse linear transform (spot cone in local -Z); spread_tan, spread_norm
-    (N,) (spread_tan = inf: Lambertian); source (N,) index of the Light;
-    min_distance2 (N,) m^2, the clamp of d^2 from below (VPLs, else 0);
-    time (N,) the time instant a point exists at (-1: always): a pair
-    only contributes when its gather point has that time.
-    """
-    kind: np.ndarray
-    position: np.ndarray
-    normal: np.ndarray
-    intensity: np.ndarray
-    falloff_offset: np.ndarray
-    spot_cos_half: np.ndarray
-    spot_smooth: np.ndarray
-    spot_to_local: np.ndarray
-    spread_tan: np.ndarray
-    spread_norm: np.ndarray
-    source: np.ndarray
-    min_distance2: np.ndarray
-    time: np.ndarray
-
-    def __len__(self) -> int:
-        return len(self.kind)
-
-    @staticmethod
-    def concatenate(parts: list["LightPoints"]) -> "LightPoints":
-        if not parts:
-            return LightPoints(np.zeros(0, np.int8), np.zeros((0, 3)), np.zeros((0, 3)),
-                               np.zeros((0, 3)), np.zeros(0), np.zeros(0), np.zeros(0),
-                               np.zeros((0, 3, 3)), np.zeros(0), np.zeros(0),
-                               np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int32))
-        return LightPoints(*(np.concatenate([getattr(p, f) for p in parts])
-                             for f in LightPoints.__dataclass_fields__))
-
-
-def make_points(kind, position, normal, intensity, source, light_to_world=None,
-                falloff_offset=0.0, spot=None, spread=None, min_distance2=0.0,
-                time=-1) -> LightPoints:
-    """LightPoints of one kind at `position` (N, 3); normal and intensity are
-    per point or shared; spot = (cos_half, smooth) with light_to_world's
-    linear part as the cone frame; spread = (tan_half, norm)."""
-    n = len(position)
-    cos_half, smooth = NO_SPOT, 0.0
-    to_local = np.broadcast_to(np.eye(3), (n, 3, 3))
-    if spot is not None:
-        cos_half, smooth = spot
-        to_local = np.broadcast_to(np.linalg.inv(light_to_world[:3, :3]), (n, 3, 3))
-    tan_h, norm = (np.inf, 0.0) if spread is None else spread
-    return LightPoints(
-        kind=np.full(n, kind, np.int8), position=np.asarray(position, np.float64),
-        normal=np.broadcast_to(normal, (n, 3)).astype(np.float64),
-        intensity=np.broadcast_to(intensity, (n, 3)).astype(np.float64),
-        falloff_offset=np.full(n, falloff_offset), spot_cos_half=np.full(n, cos_half),
-        spot_smooth=np.full(n, smooth), spot_to_local=np.array(to_local, np.float64),
-        spread_tan=np.full(n, tan_h), spread_norm=np.full(n, norm),
-        source=np.full(n, source, np.int64), min_distance2=np.full(n, float(min_distance2)),
-        time=np.broadcast_to(np.asarray(time, np.int32), (n,)).copy())
+from ..sampling import (concentric_disk, projected_disk_ball, stable_seed, stratified_square,
+                        to_frames, uniform_cone)
+from ..scene import LUMINANCE, Light, at_instants
+from ..settings import LightSampling
+from .points import DIRECTIONAL, OMNI, ORIENTED, LightPoints, make_points
 
 
 def _axis(m: np.ndarray, c: int) -> np.ndarray:
@@ -149,9 +60,9 @@ def emitter_area(light: Light) -> float:
 
 def discretise_light(light: Light, index: int, sampling: LightSampling,
                      share: float = 1.0) -> LightPoints:
-    """Turn one Light into light points (see the module docstring for units).
-    share in (0, 1] scales the point count of area, sphere and sun lights
-    (at least one point)."""
+    """Turn one Light into light points (units: the module docstring and
+    lights/points.py). share in (0, 1] scales the point count of area,
+    sphere and sun lights (at least one point)."""
     rgb = np.asarray(light.color, np.float64) * light.power
     if not light.normalize:
         rgb = rgb * emitter_area(light)  # Cycles then skips the 1/area

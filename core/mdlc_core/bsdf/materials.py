@@ -6,9 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..scene import LUMINANCE, Scene
 from . import textures
 from .microfacet import ALPHA_MIN, directional_albedo
-from .scene import LUMINANCE, Scene
 
 DEFAULT_SPECULAR = 0.04  # Principled defaults: IOR 1.5, Specular IOR Level 0.5
 SHARP_ROUGHNESS = 0.05  # below it a mirror or glass is perfectly specular
@@ -95,7 +95,7 @@ class MaterialTable:
         f0 = (1.0 - metal) * f0_dielectric + metal * base
         white = (1.0 - metal[:, 0]) * (spec > 0) + metal[:, 0]
         # Mirrors and glass reflect nothing into the light sum: eye rays
-        # continue through them (gather.py) and light paths end there.
+        # continue through them (gather/eye.py) and light paths end there.
         rough = (self.kind[mat] == ROUGH)[:, None]
         diffuse, f0, white = diffuse * rough, f0 * rough, white * rough[:, 0]
         return SurfaceLobes(diffuse, f0, white, alpha, white > 0)

@@ -14,8 +14,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..cuts.pair_terms import dot
+from ..gather.points import ShadingPoints
 from .geometry import Geometry
-from .shading import ShadingPoints, dot
 from .tracer import offset_origins
 
 

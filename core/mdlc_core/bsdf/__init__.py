@@ -1,0 +1,1 @@
+"""BSDF: materials as lobe weights, GGX microfacet terms and image textures."""

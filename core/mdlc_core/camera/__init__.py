@@ -1,0 +1,1 @@
+"""Camera: Cycles' projection and thin lens, and the pixel filter."""

@@ -1,0 +1,1 @@
+"""Cuts: the pair term, its bounds, and the sums over gather-light pairs."""

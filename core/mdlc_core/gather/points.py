@@ -1,0 +1,75 @@
+"""Gather points as the light sums see them (ShadingPoints: position,
+normals, lobe weights, representative set, time instant), and how the eye
+samples that hit a rough surface become them (shading_points)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:  # gather/eye.py imports trace/shadow.py, which imports this module
+    from .eye import EyeSamples
+
+
+@dataclass
+class ShadingPoints:
+    """P gather points to light: position, normal (shading, facing the eye),
+    geometric_normal, wo (unit, towards the eye) (P, 3); alpha (P,) GGX
+    roughness; coefficient (P, L, 3) RGB weight of each lobe's term: L = 1
+    (diffuse only) or 3 (diffuse, specular F0, specular white); rep_set (P,)
+    which of the light tree's representative sets each point uses; time
+    (P,) its time instant (shadow rays are traced then); terminator (P, 3)
+    and terminator_cutoff (P,): where shadow rays of smooth-shaded surfaces
+    start near the terminator (trace/shadow.py; None: flat, no offset)."""
+    position: np.ndarray
+    normal: np.ndarray
+    geometric_normal: np.ndarray
+    wo: np.ndarray
+    alpha: np.ndarray
+    coefficient: np.ndarray
+    rep_set: np.ndarray | None = None
+    time: np.ndarray | None = None
+    terminator: np.ndarray | None = None
+    terminator_cutoff: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.rep_set is None:
+            self.rep_set = np.zeros(len(self.position), np.int64)
+        if self.time is None:
+            self.time = np.zeros(len(self.position), np.int32)
+
+    def __len__(self) -> int:
+        return len(self.position)
+
+    def subset(self, idx: np.ndarray) -> "ShadingPoints":
+        smooth = self.terminator is not None
+        return ShadingPoints(self.position[idx], self.normal[idx], self.geometric_normal[idx],
+                             self.wo[idx], self.alpha[idx], self.coefficient[idx],
+                             self.rep_set[idx], self.time[idx],
+                             self.terminator[idx] if smooth else None,
+                             self.terminator_cutoff[idx] if smooth else None)
+
+    @property
+    def lobes(self) -> int:
+        return self.coefficient.shape[1]
+
+
+def shading_points(s: EyeSamples, lit: np.ndarray, rep_set: np.ndarray) -> ShadingPoints:
+    """The eye samples `lit` as gather points: lobe weights times the filter
+    weight S_j; three lobes only when some point is glossy."""
+    weight = s.weight[lit, None] * s.throughput[lit]  # S_j x what mirrors and glass pass
+    diffuse = weight * s.albedo[lit] / np.pi
+    if (s.specular_white[lit] > 0).any():
+        white = weight * s.specular_white[lit, None]
+        coefficient = np.stack([diffuse, weight * s.specular_f0[lit], white], axis=1)
+    else:
+        coefficient = diffuse[:, None, :]
+    # Cycles offsets shadow rays of smooth-shaded triangles only: flat ones
+    # (zero offset) keep the plain origin.
+    offset = s.terminator[lit]
+    cutoff = np.where(offset.any(axis=1), s.terminator_cutoff[lit], 0.0)
+    smooth = bool((cutoff > 0).any())
+    return ShadingPoints(s.position[lit], s.normal[lit], s.geometric_normal[lit],
+                         -s.direction[lit], s.alpha[lit], coefficient, rep_set, s.time[lit],
+                         offset if smooth else None, cutoff if smooth else None)

@@ -1,0 +1,1 @@
+"""Lights: every source of light as light points, and the light tree over them."""

@@ -1,0 +1,1 @@
+"""Renderer: a scene prepared once, then shaded in bands into the passes."""

@@ -1,0 +1,190 @@
+"""The band shader: the pixels of one band of a prepared scene, from eye
+rays to per-pixel sums (BandResult). Eye samples over each pixel's filter
+footprint (and lens and shutter) become gather points; the light they
+reflect is summed over gather-light pairs by the settings' method (exact,
+one lightcut per gather point, or MDLC's cut per pixel), and what eye rays
+see directly (light shapes, emitters, the background) is added outside
+that sum.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..cuts.exact import shade_exact
+from ..cuts.refine import shade_cuts, shade_lightcuts
+from ..gather.eye import lens_samples, pixel_sample_positions, time_samples, trace_eye_samples
+from ..gather.points import ShadingPoints, shading_points
+from ..gather.tree import build_gather_trees
+from ..lights.visible import emitted_radiance
+from ..lights.world import background
+from ..scene import LUMINANCE
+from .film import BACKGROUND_DEPTH
+from .prepared import PreparedScene
+
+
+def sum_by(index: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
+    """Sums of values (K,) or (K, C) over index (K,) in [0, n): (n,) or (n, C)."""
+    if values.ndim == 1:
+        return np.bincount(index, weights=values, minlength=n)
+    return np.stack([np.bincount(index, weights=values[:, c], minlength=n)
+                     for c in range(values.shape[1])], axis=1)
+
+
+@dataclass
+class BandResult:
+    """Per-pixel sums over the n pixels of a band, for the passes (film.py's
+    PASS_OF names each array's pass): rgb (n, 3) radiance; gathers, cut,
+    rays (n, 1) gather points, cut pairs and shadow rays; bound (n, 1) the
+    error bound relative to max(pixel luminance, the cut floor); coverage,
+    holdout (n, 1) the filter weight of samples whose first ray hit
+    something (not held out) and of held-out ones; normal, albedo (n, 3)
+    filter-weighted first-hit normal and albedo; depth (n,) of the sample
+    nearest each pixel's centre. Over the band: max_cut, the largest cut;
+    core_seconds, thread time per stage; back and hits, first hits on back
+    faces and in all; eye_rays."""
+    rgb: np.ndarray
+    gathers: np.ndarray
+    cut: np.ndarray
+    rays: np.ndarray
+    bound: np.ndarray
+    max_cut: int
+    core_seconds: dict
+    coverage: np.ndarray
+    holdout: np.ndarray
+    normal: np.ndarray
+    albedo: np.ndarray
+    depth: np.ndarray
+    back: int
+    hits: int
+    eye_rays: int
+
+
+def _light_sum(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.ndarray,
+               n: int) -> dict:
+    """The sum over pairs for the band's gather points `points` (of
+    pixels `slot`, filter weights `weight`); per-pixel rgb, cut pairs,
+    error bound (luminance) and shadow rays, and the thread seconds."""
+    t0 = time.perf_counter()
+    method = p.settings.method if p.tree is not None else "EXACT"
+    floor = p.settings.cut.floor
+    seconds = {}
+    if len(points) == 0:  # nothing lit in this band
+        zero = np.zeros(n)
+        return dict(rgb=np.zeros((n, 3)), cut=zero, bound=zero, rays=zero, max_cut=0,
+                    seconds=seconds)
+    if method == "EXACT":
+        radiance, rays = shade_exact(points, p.lights, p.tracer)
+        rgb, rays = sum_by(slot, radiance, n), sum_by(slot, rays.astype(np.float64), n)
+        cut = sum_by(slot, np.full(len(points), float(len(p.lights))), n)
+        bound, max_cut = np.zeros(n), len(p.lights)
+    elif method == "LIGHTCUTS":
+        res = shade_lightcuts(points, weight * floor, p.lights, p.tree,
+                              p.node_bounds, p.tracer, p.settings.cut)
+        rgb, bound = sum_by(slot, res.radiance, n), sum_by(slot, res.error_bound, n)
+        cut = sum_by(slot, res.cut_size.astype(np.float64), n)
+        rays = sum_by(slot, res.shadow_rays.astype(np.float64), n)
+        max_cut = int(res.cut_size.max(initial=0))
+    else:
+        rgb, cut, bound, rays, max_cut = _mdlc(p, points, slot, weight, n, seconds)
+    seconds["lights_sum"] = time.perf_counter() - t0
+    return dict(rgb=rgb, cut=cut, bound=bound, rays=rays, max_cut=max_cut,
+                seconds=seconds)
+
+
+def _mdlc(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.ndarray,
+          n: int, seconds: dict):
+    """MDLC's sum for the band: one cut per pixel from the trees of light
+    points that always exist, and, when some exist at one time instant
+    only, one cut per pixel and instant from those instants' trees.
+    Returns per-pixel rgb, cut pairs, error bound, shadow rays, and the
+    largest cut."""
+    tree, st = p.tree, p.settings
+    floor = np.bincount(slot, weights=weight, minlength=n) * st.cut.floor
+    t0 = time.perf_counter()
+    always = np.where(tree.root_time < 0, tree.roots, -1)
+    gather = build_gather_trees(points, slot, n, p.normal_scale, st.seed)
+    seconds["gather_trees"] = time.perf_counter() - t0
+    res = shade_cuts(points, gather, floor, p.lights, tree, p.node_bounds, p.tracer,
+                     st.cut, st.cut.pixel_pairs, np.broadcast_to(always, (n, len(always))))
+    out = [res.radiance, res.cut_size, res.error_bound, res.shadow_rays]
+    max_cut = int(res.cut_size.max(initial=0))
+    if (tree.root_time >= 0).any():
+        instants = p.scene.time_instants
+        key = slot.astype(np.int64) * instants + points.time
+        order = np.argsort(key, kind="stable")
+        groups, group = np.unique(key[order], return_inverse=True)
+        sub = points.subset(order)
+        t1 = time.perf_counter()
+        gather = build_gather_trees(sub, group, len(groups), p.normal_scale, st.seed)
+        seconds["gather_trees"] += time.perf_counter() - t1
+        at = groups % instants
+        roots = np.where(tree.root_time[None, :] == at[:, None], tree.roots[None, :], -1)
+        sub_floor = np.bincount(group, weights=weight[order],
+                                minlength=len(groups)) * st.cut.floor
+        res = shade_cuts(sub, gather, sub_floor, p.lights, tree, p.node_bounds,
+                         p.tracer, st.cut, st.cut.pixel_pairs, roots)
+        pixel = groups // instants
+        for k, values in enumerate([res.radiance, res.cut_size, res.error_bound,
+                                    res.shadow_rays]):
+            out[k] = out[k] + sum_by(pixel, values.astype(np.float64), n)
+        max_cut = max(max_cut, int(out[1].max(initial=0)))
+    return (*out, max_cut)
+
+
+def shade_band(p: PreparedScene, px: np.ndarray, py: np.ndarray) -> BandResult:
+    """Render the pixels (px, py); returns per-pixel sums for the passes."""
+    t0 = time.perf_counter()
+    spp = max(1, p.settings.eye_samples)
+    x, y, slot, weight = pixel_sample_positions(px, py, spp, p.filter, p.settings.seed)
+    # Only a camera with depth of field samples the lens, only a scene
+    # with motion the shutter.
+    seed = p.settings.seed
+    lens = lens_samples(px, py, spp, seed) if p.scene.camera.has_lens else None
+    instants = p.scene.time_instants
+    when = time_samples(px, py, spp, instants, seed) if instants > 1 else None
+    s = trace_eye_samples(p.camera, p.geometry, p.materials, p.tracer,
+                          x, y, slot, weight, lens, when, seed)
+    t1 = time.perf_counter()
+    lit = s.hit & ~s.holdout & (s.weight > 0) & (s.throughput.max(axis=1) > 0)
+    # Each sample of a pixel uses another representative set, shifted per pixel.
+    sample = np.arange(len(x)) % spp
+    rep_set = sample + (px.astype(np.int64) * 7919 + py.astype(np.int64) * 104729)[slot]
+    points = shading_points(s, lit, rep_set[lit])
+    n = len(px)
+    lights_sum = _light_sum(p, points, slot[lit], s.weight[lit], n)
+    direct = emitted_radiance(p.scene.lights, s.origin, s.direction, s.t) + s.emission
+    # The background seen directly (unless the film is transparent) and
+    # in mirrors and through glass.
+    seen = ~s.hit & (s.covered | (not p.scene.film_transparent))
+    direct[seen] += background(p.scene, s.direction[seen])
+    direct *= s.weight[:, None] * s.throughput * ~s.holdout[:, None]
+
+    def per_pixel(values):
+        return sum_by(slot, values, n)
+
+    w = s.weight[:, None]
+    hit = s.covered[:, None]
+    # Depth is not filtered (like Cycles' single-sample Z): take the sample
+    # nearest the pixel centre.
+    off2 = (x - np.repeat(px + 0.5, spp)) ** 2 + (y - np.repeat(py + 0.5, spp)) ** 2
+    first = np.argmin(off2.reshape(n, spp), axis=1) + np.arange(n) * spp
+    rgb = lights_sum["rgb"] + per_pixel(direct)
+    floor = p.settings.cut.floor
+    return BandResult(
+        rgb=rgb,
+        gathers=np.bincount(slot, weights=lit, minlength=n)[:, None],
+        cut=lights_sum["cut"][:, None],
+        rays=lights_sum["rays"][:, None],
+        bound=(lights_sum["bound"] / np.maximum(rgb @ LUMINANCE, floor))[:, None],
+        max_cut=lights_sum["max_cut"],
+        core_seconds=dict(eye=t1 - t0, **lights_sum["seconds"]),
+        coverage=per_pixel(w * (s.covered & ~s.holdout)[:, None]),
+        holdout=per_pixel(w * s.holdout[:, None]),
+        normal=per_pixel(w * hit * s.pass_normal),
+        albedo=per_pixel(w * hit * s.pass_albedo),
+        depth=np.where(s.covered[first], s.depth[first], BACKGROUND_DEPTH),
+        back=int((s.backface & s.covered).sum()), hits=int(s.covered.sum()),
+        eye_rays=len(x))

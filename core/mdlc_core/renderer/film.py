@@ -1,0 +1,153 @@
+"""The film: the pass images a render writes (RenderOutput), its counts
+(RenderStats), and the Film that writes each band's BandResult into them.
+
+Pass images are (H, W, C) float32 with row 0 at the bottom, scene-linear.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:  # renderer/band.py imports this module
+    from .band import BandResult
+
+BACKGROUND_DEPTH = 1.0e10  # Blender's Depth for rays that hit nothing
+
+
+@dataclass
+class RenderStats:
+    """Counts summed over the rendered pixels; the per-pixel figures of the
+    MDLC paper's result tables are the properties."""
+    width: int = 0
+    height: int = 0
+    method: str = ""
+    triangles: int = 0
+    dropped_triangles: int = 0
+    light_points: int = 0  # including VPLs
+    lights_per_instant: float = 0.0  # light points a gather point pairs with
+    vpls: int = 0
+    pixels: int = 0
+    gather_points: int = 0
+    eye_rays: int = 0
+    shadow_rays: int = 0  # all shadow rays, VPL tracing excluded
+    cut_pairs: int = 0  # pairs in the cuts (every pair for EXACT)
+    max_cut: int = 0  # largest cut of a pixel (MDLC) or gather point (LIGHTCUTS)
+    seconds: dict = field(default_factory=dict)
+    """Wall time per stage of preparation and the whole render ("shade")."""
+    core_seconds: dict = field(default_factory=dict)
+    """Thread time summed over bands: eye rays and shading ("eye"), gather
+    trees ("gather_trees"), the sum over pairs, exact or by cuts ("lights_sum")."""
+    camera_inside: bool = False
+    nonfinite: dict = field(default_factory=dict)
+    """Non-finite values (NaN or Inf) the core produced, per RenderOutput
+    pass ("combined", "depth", ...), only for passes that have any. The
+    passes keep them: a caller that must hand finite values on (Blender)
+    sanitises after reading this count, and tests assert it is empty."""
+
+    def per_pixel(self, count: int) -> float:
+        return count / max(1, self.pixels)
+
+    @property
+    def pairs_per_pixel(self) -> float:
+        """Gather-light pairs of the discretised sum per pixel."""
+        return self.per_pixel(self.gather_points) * self.lights_per_instant
+
+    @property
+    def cut_per_pixel(self) -> float:
+        return self.per_pixel(self.cut_pairs)
+
+    def summary(self) -> str:
+        total = sum(self.seconds.values())
+        return (f"{self.method}: {self.width}x{self.height} px, {self.triangles:,} triangles, "
+                f"{self.light_points:,} light points"
+                f"{f' ({self.vpls:,} VPLs)' if self.vpls else ''}, "
+                f"{self.per_pixel(self.gather_points):.1f} gather points, "
+                f"{self.pairs_per_pixel:,.0f} pairs, cut {self.cut_per_pixel:.1f} "
+                f"({self.max_cut} max), {self.per_pixel(self.shadow_rays):.1f} shadow rays "
+                f"per pixel; {self.shadow_rays / 1e6:.2f} M shadow rays, {total:.2f} s"
+                + "".join(f"; {n:,} NaN/Inf in {name}" for name, n in self.nonfinite.items()))
+
+
+@dataclass
+class RenderOutput:
+    """Pass images (H, W, C) float32, row 0 at the bottom."""
+    combined: np.ndarray       # (H, W, 4) RGBA
+    depth: np.ndarray          # (H, W, 1) view-axis distance, metres
+    normal: np.ndarray         # (H, W, 3) world-space shading normal
+    diffuse_color: np.ndarray  # (H, W, 3) albedo
+    gather_points: np.ndarray  # (H, W, 1) gather points of the pixel
+    cut_size: np.ndarray       # (H, W, 1) pairs in the pixel's cut(s)
+    shadow_rays: np.ndarray    # (H, W, 1) shadow rays traced for the pixel
+    error_bound: np.ndarray    # (H, W, 1) bound of |error| / pixel luminance
+    stats: RenderStats
+
+
+#: The RenderOutput pass each of a BandResult's per-pixel arrays is part of.
+PASS_OF = dict(rgb="combined", normal="normal", albedo="diffuse_color", cut="cut_size",
+               gathers="gather_points", rays="shadow_rays", bound="error_bound")
+
+
+def _count_nonfinite(stats: RenderStats, name: str, values: np.ndarray) -> None:
+    """Add the NaN and Inf among `values` (part of pass `name`) to stats.nonfinite."""
+    bad = values.size - int(np.count_nonzero(np.isfinite(values)))
+    if bad:
+        stats.nonfinite[name] = stats.nonfinite.get(name, 0) + bad
+
+
+class Film:
+    """The passes of a w x h region (`output`, whose stats are `stats`) and
+    the counts summed over the bands written so far. Pixels are numbered
+    row-major from the bottom; add() writes the run [a, b) of them."""
+
+    def __init__(self, w: int, h: int, stats: RenderStats, film_transparent: bool):
+        self.stats = stats
+        self.film_transparent = film_transparent
+        out = RenderOutput(combined=np.zeros((h, w, 4), np.float32),
+                           depth=np.full((h, w, 1), BACKGROUND_DEPTH, np.float32),
+                           normal=np.zeros((h, w, 3), np.float32),
+                           diffuse_color=np.zeros((h, w, 3), np.float32),
+                           gather_points=np.zeros((h, w, 1), np.float32),
+                           cut_size=np.zeros((h, w, 1), np.float32),
+                           shadow_rays=np.zeros((h, w, 1), np.float32),
+                           error_bound=np.zeros((h, w, 1), np.float32), stats=stats)
+        self.output = out
+        self.flat = dict(rgb=out.combined[..., :3].reshape(-1, 3),
+                         normal=out.normal.reshape(-1, 3),
+                         albedo=out.diffuse_color.reshape(-1, 3),
+                         cut=out.cut_size.reshape(-1, 1), gathers=out.gather_points.reshape(-1, 1),
+                         rays=out.shadow_rays.reshape(-1, 1), bound=out.error_bound.reshape(-1, 1))
+        self.alpha = out.combined[..., 3].reshape(-1)
+        self.depth = out.depth.reshape(-1)
+        self.back = self.hits = 0
+
+    def add(self, a: int, b: int, res: BandResult) -> None:
+        """Write the band of pixels [a, b) into the passes and its counts
+        into the stats."""
+        sl = slice(a, b)
+        for key, arr in self.flat.items():
+            arr[sl] = getattr(res, key)
+            _count_nonfinite(self.stats, PASS_OF[key], arr[sl])
+        cov = res.coverage[:, 0]
+        cover = cov if self.film_transparent else 1.0 - res.holdout[:, 0]
+        self.alpha[sl] = np.round(cover, 6)  # weights sum to 1 only up to rounding
+        self.depth[sl] = res.depth
+        _count_nonfinite(self.stats, "combined", self.alpha[sl])
+        _count_nonfinite(self.stats, "depth", self.depth[sl])
+        stats = self.stats
+        stats.pixels += b - a
+        stats.gather_points += int(res.gathers.sum())
+        stats.eye_rays += res.eye_rays
+        stats.cut_pairs += int(res.cut.sum())
+        stats.max_cut = max(stats.max_cut, res.max_cut)
+        for key, sec in res.core_seconds.items():
+            stats.core_seconds[key] = stats.core_seconds.get(key, 0.0) + sec
+        self.back += res.back
+        self.hits += res.hits
+
+    def finish(self, shadow_rays: int) -> None:
+        """The counts known once every band is in: the shadow rays traced,
+        and whether the camera saw mostly back faces (inside an object)."""
+        self.stats.shadow_rays = shadow_rays
+        self.stats.camera_inside = self.hits > 0 and self.back > 0.95 * self.stats.eye_rays

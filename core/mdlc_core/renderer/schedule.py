@@ -1,0 +1,122 @@
+"""Top-level renderer: a Scene in, pass images out.
+
+The scene is prepared once (prepared.py); the region is then rendered in
+bands of rows (band.py), which run in parallel on the thread pool (Embree
+and the numpy kernels release the GIL), and the caller's `on_band`
+callback runs on the calling thread between bands (Blender API calls are
+only safe there). Each finished band is written into the passes
+(film.py).
+"""
+from __future__ import annotations
+
+import time
+from concurrent.futures import FIRST_COMPLETED, wait
+
+import numpy as np
+
+from .. import parallel
+from ..scene import Scene
+from ..settings import RenderSettings
+from .band import BandResult, shade_band
+from .film import Film, RenderOutput
+from .prepared import PreparedScene
+
+
+class Cancelled(Exception):
+    """The caller asked the render to stop."""
+
+
+def _prepared(name: str) -> property:
+    return property(lambda self: getattr(self.prepared, name),
+                    doc=f"The prepared scene's `{name}` (PreparedScene).")
+
+
+class Renderer:
+    """Prepares a scene once (geometry, tracer, light points), then renders."""
+
+    def __init__(self, scene: Scene, settings: RenderSettings):
+        self.prepared = PreparedScene(scene, settings)
+
+    # What callers read of the preparation (tools, tests, the add-on).
+    scene = _prepared("scene")
+    settings = _prepared("settings")
+    stats = _prepared("stats")
+    camera = _prepared("camera")
+    geometry = _prepared("geometry")
+    tracer = _prepared("tracer")
+    materials = _prepared("materials")
+    lights = _prepared("lights")
+    filter = _prepared("filter")
+    tree = _prepared("tree")
+    node_bounds = _prepared("node_bounds")
+    normal_scale = _prepared("normal_scale")
+
+    def region(self) -> tuple[int, int, int, int]:
+        cam = self.scene.camera
+        if self.settings.region is None:
+            return 0, 0, cam.width, cam.height
+        x0, y0, x1, y1 = self.settings.region
+        return max(0, x0), max(0, y0), min(cam.width, x1), min(cam.height, y1)
+
+    def _band(self, px: np.ndarray, py: np.ndarray) -> BandResult:
+        """Render the pixels (px, py); returns per-pixel sums for the passes."""
+        return shade_band(self.prepared, px, py)
+
+    def _bands(self, pixels: int) -> list[tuple[int, int]]:
+        """Contiguous runs of the region's pixels (row-major from the bottom),
+        sized so each band costs about `pairs_per_band` pairs and holds at
+        most `max_band_gathers` gather points: cancelling and progress stay
+        responsive at any sample or light count."""
+        st = self.settings
+        spp = max(1, st.eye_samples)
+        per_pixel = spp * len(self.lights)
+        if self.tree is not None:  # a cut costs about its size, a few hundred at most
+            per_cut = min(len(self.lights), st.cut.max_cut, 256)
+            per_pixel = per_cut + spp if st.method == "MDLC" else spp * per_cut
+        per = min(st.pairs_per_band // max(1, per_pixel), st.max_band_gathers // spp)
+        per = int(np.clip(per, 16, st.max_band_pixels))
+        return [(a, min(pixels, a + per)) for a in range(0, pixels, per)]
+
+    def render(self, on_band=None, cancelled=None) -> RenderOutput:
+        """Render the region. on_band(fraction_done, output) is called on this
+        thread after each band; cancelled() -> True stops with Cancelled."""
+        t0 = time.perf_counter()
+        x0, y0, x1, y1 = self.region()
+        w, h = x1 - x0, y1 - y0
+        film = Film(w, h, self.stats, self.scene.film_transparent)
+        out = film.output
+        bands = self._bands(w * h)
+
+        def job(band):
+            a, b = band
+            idx = np.arange(a, b)
+            return band, self._band(x0 + idx % w, y0 + idx // w)
+
+        pending = set()
+        queue = list(bands)
+        done = 0
+        pool = parallel.band_pool()
+        while queue or pending:
+            while queue and len(pending) < parallel.THREADS + 1:
+                pending.add(pool.submit(job, queue.pop(0)))
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for f in finished:
+                (a, b), res = f.result()
+                film.add(a, b, res)
+                done += b - a
+            if cancelled is not None and cancelled():
+                for f in pending:
+                    f.cancel()
+                wait(pending)
+                raise Cancelled()
+            if on_band is not None:
+                on_band(done / max(1, w * h), out)
+        film.finish(self.tracer.shadow_rays)
+        self.stats.seconds["shade"] = time.perf_counter() - t0
+        return out
+
+
+def render(scene: Scene, settings: RenderSettings | None = None, on_band=None,
+           cancelled=None) -> RenderOutput:
+    """Convenience: prepare and render in one call."""
+    return Renderer(scene, settings or RenderSettings()).render(on_band, cancelled)

@@ -1,0 +1,1 @@
+"""Trace: world-space triangles, Embree ray queries, surface hits and shadow rays."""
