@@ -7,6 +7,18 @@ addon.register()` (the core is then found beside this folder).
 import os
 import sys
 
+import bpy
+
+# The core's compiled kernels (numba) are cached in the extension's user
+# directory, so only the first render on a machine compiles them; from a
+# checkout (not an extension) the core's own default applies.
+if "MDLC_CACHE_DIR" not in os.environ:
+    try:
+        os.environ["MDLC_CACHE_DIR"] = bpy.utils.extension_path_user(
+            __package__, path="kernel_cache", create=True)
+    except (ValueError, AttributeError):
+        pass
+
 try:
     import mdlc_core  # noqa: F401
 except ImportError:  # running from a checkout: use ../core

@@ -59,7 +59,7 @@ PROBE = textwrap.dedent(r'''
         # real Blender whose Python has none of them (the venv does).
         site = os.path.join(bpy.utils.user_resource("EXTENSIONS"), ".local", "lib",
                             "python%d.%d" % sys.version_info[:2], "site-packages")
-        bundled = ("mdlc_core", "embreex", "OpenEXR", "Imath")
+        bundled = ("mdlc_core", "embreex", "OpenEXR", "Imath", "numba", "llvmlite")
         out["preloaded"] = [m for m in bundled if m in sys.modules]
 
         class OnlyFromExtension:
@@ -93,7 +93,8 @@ PROBE = textwrap.dedent(r'''
         out["extension_site_packages"] = site
         out["site_packages_listing"] = sorted(os.listdir(site)) if os.path.isdir(site) else None
         out["module_files"] = {
-            m: getattr(sys.modules.get(m), "__file__", None) for m in ("mdlc_core", "embreex")}
+            m: getattr(sys.modules.get(m), "__file__", None)
+            for m in ("mdlc_core", "embreex", "numba", "llvmlite")}
         out["checkout_modules_loaded"] = sorted(
             name for name, mod in list(sys.modules.items())
             if isinstance(getattr(mod, "__file__", None), str) and inside(mod.__file__, REPO)
@@ -119,6 +120,9 @@ PROBE = textwrap.dedent(r'''
         t = time.perf_counter()
         bpy.ops.render.render(write_still=True, scene=scene.name)
         out["timings"]["render"] = time.perf_counter() - t
+        cache = os.environ.get("MDLC_CACHE_DIR", "")
+        out["kernel_cache"] = cache
+        out["kernel_cache_files"] = sum(len(f) for _, _, f in os.walk(cache)) if cache else 0
 
         import numpy as np
         import OpenEXR
@@ -181,7 +185,9 @@ def test_extension_zip_installs_and_renders(tmp_path):
     assert not [n for n in names if "__pycache__" in n or n.endswith(".pyc")
                 or n.startswith("tests/") or "/tests/" in n]
     wheels = sorted(n for n in names if n.startswith("wheels/"))
-    assert [w.split("-")[0] for w in wheels] == ["wheels/embreex", "wheels/mdlc_core", "wheels/openexr"]
+    assert [w.split("-")[0] for w in wheels] == ["wheels/embreex", "wheels/llvmlite",
+                                                 "wheels/mdlc_core", "wheels/numba",
+                                                 "wheels/openexr"]
     # The core's wheel holds every module of the checkout's core, its
     # sub-packages (one per pipeline stage) included.
     core_wheel = next(w for w in wheels if w.startswith("wheels/mdlc_core-"))
@@ -221,9 +227,12 @@ def test_extension_zip_installs_and_renders(tmp_path):
     # Wheels unpack into EXTENSIONS/.local/lib/pythonX.Y/site-packages.
     site = res["extension_site_packages"]
     assert site.startswith(str(profile)), site
-    for m in ("mdlc_core", "embreex", "OpenEXR"):
+    for m in ("mdlc_core", "embreex", "OpenEXR", "numba", "llvmlite"):
         f = res["module_files"][m]
         assert f and f.startswith(site + os.sep), (m, f)
+    # The compiled kernels are cached in the extension's user directory.
+    assert res["kernel_cache"].startswith(str(profile)), res["kernel_cache"]
+    assert res["kernel_cache_files"] > 0
     assert res["checkout_modules_loaded"] == []
 
     c = res["combined"]

@@ -7,8 +7,7 @@ the same light points, side by side: average and largest cut, per-pixel
 relative error (pixels above the 1e-3 floor), time, and the share of the
 lightcut's core time that its shadow rays would take at the raw embreex
 rate measured here on this scene (one thread). Then the two tree builders
-(build time, cut size, error) and the round-based refinement against the
-strict max-heap order on sampled gather points.
+(build time, cut size, error).
 
 Usage: python tools/bench_lightcuts.py [--quick]
 """
@@ -24,12 +23,7 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "core", "tests"))
 import mdlc_core as m  # noqa: E402
 from checks import relative_errors  # noqa: E402
-from mdlc_core.cuts.heap import heap_cuts  # noqa: E402
-from mdlc_core.cuts.refine import shade_lightcuts  # noqa: E402
-from mdlc_core.gather.eye import pixel_sample_positions, trace_eye_samples  # noqa: E402
-from mdlc_core.gather.points import shading_points  # noqa: E402
 from mdlc_core.lights.tree import build_light_tree  # noqa: E402
-from mdlc_core.scene import LUMINANCE  # noqa: E402
 from mdlc_core.settings import CutSettings, VPLSettings  # noqa: E402
 from scenes import many_lights_scene  # noqa: E402
 
@@ -97,34 +91,6 @@ def builders(counts, spp, size):
                   f"{100 * np.quantile(e, 0.99):.2f}% |", flush=True)
 
 
-def rounds_vs_heap(count, samples):
-    scene = many_lights_scene(count, 32, 24)
-    r = m.Renderer(scene, m.RenderSettings(eye_samples=4))
-    cam = scene.camera
-    px, py = np.meshgrid(np.arange(cam.width), np.arange(cam.height))
-    x, y, slot, w = pixel_sample_positions(px.ravel(), py.ravel(), 4, r.filter, 0)
-    s = trace_eye_samples(r.camera, r.geometry, r.materials, r.tracer, x, y, slot, w)
-    lit = s.hit
-    points = shading_points(s, lit, np.arange(lit.sum()))
-    floor = s.weight[lit] * 1e-3
-    settings = CutSettings(max_cut=1000)
-    t0 = time.perf_counter()
-    rounds = shade_lightcuts(points, floor, r.lights, r.tree, r.node_bounds, r.tracer, settings)
-    t_rounds = time.perf_counter() - t0
-    which = np.random.default_rng(0).choice(len(points), samples, replace=False)
-    t0 = time.perf_counter()
-    heap, sizes = heap_cuts(points, floor, r.lights, r.tree, r.node_bounds, r.tracer, settings,
-                            which)
-    t_heap = time.perf_counter() - t0
-    lr, lh = rounds.radiance[which] @ LUMINANCE, heap @ LUMINANCE
-    print(f"{count:,} lights, {samples} sampled gather points of {len(points):,}: "
-          f"cut rounds {rounds.cut_size[which].mean():.1f} vs strict heap {sizes.mean():.1f} "
-          f"(ratio {rounds.cut_size[which].mean() / sizes.mean():.3f}); radiance differs by "
-          f"{100 * np.median(np.abs(lr - lh) / np.maximum(lh, 1e-12)):.2f}% (median); time per "
-          f"gather point: rounds {1e6 * t_rounds / len(points):.0f} us (all {len(points):,}), "
-          f"heap in Python {1e6 * t_heap / samples:.0f} us")
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true")
@@ -132,8 +98,7 @@ def main(argv=None):
     q = args.quick
     c = CutSettings()
     print(f"error_ratio {c.error_ratio}, max_cut {c.max_cut} pairs per gather point, floor "
-          f"{c.floor}, {m.parallel.THREADS} threads; the rounds-against-heap line at "
-          f"max_cut 1000\n")
+          f"{c.floor}, {m.parallel.THREADS} threads\n")
     print("| scene | light points | VPLs | pixels x spp | avg cut | max cut | err p50 | err p99 | "
           "pixels <= 2x ratio | lightcuts s | exact s | speed-up | rays / lightcut time |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
@@ -146,8 +111,6 @@ def main(argv=None):
                  VPLSettings(paths=4000, bounces=3))
     print()
     builders([10000] if q else [10000, 100000], 4, (24, 18))
-    print()
-    rounds_vs_heap(10000, 40 if q else 150)
 
 
 if __name__ == "__main__":

@@ -6,7 +6,7 @@
 
 Steps:
 1. build the `mdlc_core` wheel (py3-none-any) from `core/` with `pip wheel --no-deps`;
-2. fetch binary wheels of the bundled packages (embreex, OpenEXR), pinned to the
+2. fetch binary wheels of the bundled packages (embreex, OpenEXR, numba, llvmlite), pinned to the
    versions in `requirements.txt`, for every requested Blender platform and
    Python version with `pip download --only-binary=:all: --no-deps --platform
    TAG --python-version VER --implementation cp`; a combination PyPI has no
@@ -44,7 +44,7 @@ CORE_DIR = os.path.join(REPO, "core")
 REQUIREMENTS = os.path.join(REPO, "requirements.txt")
 
 # Distributions bundled as wheels (names as in requirements.txt).
-BUNDLED = ("embreex", "OpenEXR")
+BUNDLED = ("embreex", "OpenEXR", "numba", "llvmlite")
 
 DEFAULT_PLATFORMS = ("linux-x64", "windows-x64", "macos-arm64")
 DEFAULT_PYTHONS = ("3.11", "3.13")

@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 import mdlc_core as m
-from mdlc_core.cuts.bounds import PairBounds
-from mdlc_core.cuts.refine import PairTerms
+from mdlc_core.cuts import arrays
 from mdlc_core.settings import CutSettings
 from checks import assert_within_bound, relative_errors, render_pair
 from scenes import corner_scene, many_lights_scene
@@ -28,25 +27,29 @@ def test_checks_pass_unbroken(method):
 
 @pytest.mark.parametrize("method", ["LIGHTCUTS", "MDLC"])
 def test_a_cut_dropping_10_percent_of_a_child_fails(method, monkeypatch):
-    """Every pair evaluated for a light point of odd index (about half the
-    children a split creates) loses 10% of its light."""
-    evaluate = PairTerms.visible_terms
+    """The light tree the cuts refine carries 10% less light in the leaves
+    of odd light points (about half the children a split creates) than the
+    light points the exact sum adds up."""
+    nodes = arrays.light_nodes
 
-    def lossy(self, g, light):
-        u, traced = evaluate(self, g, light)
-        return u * np.where(light % 2 == 1, 0.9, 1.0)[:, None], traced
+    def lossy(tree):
+        out = nodes(tree)
+        odd = (tree.left < 0) & (np.arange(len(tree.left)) % 2 == 1)  # leaf i is light i
+        out.intensity[odd] *= 0.9
+        return out
 
-    monkeypatch.setattr(PairTerms, "visible_terms", lossy)
+    monkeypatch.setattr(arrays, "light_nodes", lossy)
     with pytest.raises(AssertionError):
         stability_checks(corner_scene(), method)
 
 
 def test_a_bound_too_small_fails(monkeypatch):
-    """Bounds at a hundredth of their value: the cuts stop early and the Error
+    """Bounds at a hundredth of their value (the gather nodes' luminance
+    weights, which only the bounds read): the cuts stop early and the Error
     Bound pass no longer bounds the error. (At a tenth it still does on
     this scene: the bounds, with visibility taken as 1, are that loose.)"""
-    bound = PairBounds.__call__
-    monkeypatch.setattr(PairBounds, "__call__", lambda self, gn, node: 0.01 * bound(self, gn, node))
+    weight = arrays.gather_weight
+    monkeypatch.setattr(arrays, "gather_weight", lambda gather: 0.01 * weight(gather))
     cuts, exact = render_pair(many_lights_scene(1000, 16, 12), "MDLC", 4)
     with pytest.raises(AssertionError, match="outside their bound"):
         assert_within_bound(cuts, exact)

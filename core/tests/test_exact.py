@@ -5,7 +5,8 @@ import pytest
 
 import mdlc_core as m
 from mdlc_core.cuts.exact import shade_exact
-from mdlc_core.cuts.pair_terms import shading_terms
+from mdlc_core.cuts.arrays import gather_points, light_arrays
+from mdlc_core.cuts.pair_terms import pair_terms
 from mdlc_core.gather.points import ShadingPoints
 from mdlc_core.lights.scene_lights import discretise_lights
 from mdlc_core.settings import LightSampling, VPLSettings
@@ -46,9 +47,10 @@ def test_vectorised_sum_equals_per_pair_loop(glossy):
     points = ShadingPoints(pos, normal, normal, wo, rng.uniform(0.05, 0.5, n), coef)
     fast, _ = shade_exact(points, lights, tracer)
     slow = np.zeros((n, 3))
+    gp, lp = gather_points(points), light_arrays(lights)
     for j in range(n):
         for i in range(len(lights)):
-            t, w, d = shading_terms(points, np.array([j]), lights, np.array([i]))
+            t, w, d = pair_terms(gp, np.array([j]), lp, np.array([i]), points.lobes)
             if t.max() <= 0:
                 continue
             o = offset_origins(pos[j:j + 1], normal[j:j + 1], w)

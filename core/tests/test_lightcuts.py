@@ -4,13 +4,13 @@ import numpy as np
 import pytest
 
 import mdlc_core as m
-from mdlc_core.cuts.bounds import NodeBounds, PairBounds
+from mdlc_core.cuts.arrays import gather_nodes, gather_points, light_arrays, light_nodes
+from mdlc_core.cuts.bounds import pair_bounds
 from mdlc_core.cuts.exact import shade_exact
-from mdlc_core.cuts.heap import heap_cuts
-from mdlc_core.cuts.pair_terms import shading_terms
+from mdlc_core.cuts.pair_terms import pair_terms
 from mdlc_core.cuts.refine import shade_lightcuts
 from mdlc_core.gather.points import ShadingPoints
-from mdlc_core.gather.tree import point_trees
+from mdlc_core.gather.tree import build_gather_trees
 from mdlc_core.lights.points import DIRECTIONAL, OMNI, ORIENTED, LightPoints, make_points
 from mdlc_core.lights.tree import build_light_tree
 from mdlc_core.scene import LUMINANCE
@@ -98,31 +98,47 @@ def test_tree_partitions_the_lights(builder):
             assert (np.arccos(np.clip(cos, -1, 1)) <= tree.half[node] + 1e-9).all()
 
 
+def gather_leaf_sets(gather, node):
+    """The gather points under a gather-tree node (a leaf's representative
+    is its own point)."""
+    if gather.left[node] < 0:
+        return [int(gather.rep[0, node])]
+    return gather_leaf_sets(gather, gather.left[node]) + gather_leaf_sets(gather, gather.right[node])
+
+
 @pytest.mark.parametrize("glossy", [False, True])
-def test_bounds_hold_for_every_light_of_a_node(glossy):
-    """The bound of a node at a gather point is at least the summed
-    unoccluded contribution of all its lights, for every kind and lobe."""
+@pytest.mark.parametrize("cluster", [1, 8])
+def test_bounds_hold_for_every_pair_of_two_nodes(glossy, cluster):
+    """The bound of a (gather node, light node) pair is at least the summed
+    unoccluded contribution of all its gather points with all its lights,
+    for every kind and lobe: for single gather points (Lightcuts) and for
+    gather clusters of 8 points (MDLC's product graph)."""
     lights = mixed_lights(400)
     tree = build_light_tree(lights, "agglomerative")
     sets = leaf_sets(tree)
-    points = random_points(300, glossy)
-    gather = point_trees(points)
-    bound = PairBounds(gather, NodeBounds(tree))
+    points = random_points(320, glossy)
+    groups = len(points) // cluster
+    gather = build_gather_trees(points, np.arange(len(points)) // cluster, groups, 0.5)
+    gt, lt = gather_nodes(gather), light_nodes(tree)
+    gp, lp = gather_points(points), light_arrays(lights)
+    members = [gather_leaf_sets(gather, r) for r in gather.roots]
+    assert all(len(m) == cluster for m in members)
     rng = np.random.default_rng(5)
-    nodes = rng.choice(np.nonzero(tree.left >= 0)[0], 150, replace=False)
+    nodes = rng.choice(np.nonzero(tree.left >= 0)[0], 120, replace=False)
     checked = 0
     for node in nodes:
         leaves = np.array(sets[node])
-        g = np.repeat(np.arange(len(points)), len(leaves))
-        li = np.tile(leaves, len(points))
-        t, _, _ = shading_terms(points, g, lights, li)
-        value = np.einsum("pl,plc,pc->p", t, points.coefficient[g] * LUMINANCE,
+        b = pair_bounds(gt, gather.roots, lt, np.full(groups, node))
+        j = np.concatenate([np.repeat(m, len(leaves)) for m in members])
+        li = np.tile(leaves, len(j) // len(leaves))
+        t, _, _ = pair_terms(gp, j, lp, li, points.lobes)
+        value = np.einsum("pl,plc,pc->p", t, points.coefficient[j] * LUMINANCE,
                           lights.intensity[li])
-        exact = np.bincount(g, weights=value, minlength=len(points))
-        b = bound(gather.roots, np.full(len(points), node))
+        exact = np.bincount(np.repeat(np.arange(groups), cluster * len(leaves)), weights=value,
+                            minlength=groups)
         assert (exact <= b * (1 + 1e-9) + 1e-300).all(), node
         checked += int((exact > 0).sum())
-    assert checked > 5000
+    assert checked > 5000 // cluster
 
 
 # Largest share of a pixel's gather-light pairs its cut may hold.
@@ -161,33 +177,26 @@ def test_max_cut_and_floor():
     assert high.stats.cut_per_pixel < base.stats.cut_per_pixel <= none.stats.cut_per_pixel
 
 
-def test_rounds_against_strict_heap():
-    """Round-based refinement against the strict max-heap order: similar
-    cuts (within 10% on average), and both as accurate at every point."""
+def test_lightcuts_at_points_against_exact():
+    """Per gather point, on both sides: the cut within its error bound of the
+    exact sum, also where the cut stops at max_cut, and on average within
+    the error ratio of it (1.8% with cuts truncated, 1.5% without)."""
     scene = many_lights_scene(2000, 8, 6)
     r = m.Renderer(scene, m.RenderSettings(method="LIGHTCUTS"))
-    rng = np.random.default_rng(0)
-    points = random_points(2000, glossy=False)
+    points = random_points(400, glossy=False)
     points.position[:, 2] = 0.0
     points.normal[:] = points.geometric_normal[:] = [0, 0, 1]
-    which = rng.choice(len(points), 60, replace=False)
     floor = np.full(len(points), 1e-5)
-    settings = CutSettings(max_cut=1000)
-    rounds = shade_lightcuts(points, floor, r.lights, r.tree, r.node_bounds, r.tracer, settings)
-    heap, sizes = heap_cuts(points, floor, r.lights, r.tree, r.node_bounds, r.tracer, settings,
-                            which)
-    ratio = rounds.cut_size[which].mean() / sizes.mean()
-    assert 0.95 < ratio < 1.1
-    exact = shade_exact(points.subset(which), r.lights, r.tracer)[0] @ LUMINANCE
-    lum_r, lum_h = rounds.radiance[which] @ LUMINANCE, heap @ LUMINANCE
+    exact = shade_exact(points, r.lights, r.tracer)[0] @ LUMINANCE
     assert (exact > 0).all()
-    # Per point, on both sides: the rounds' cut within its error bound of
-    # the exact sum and within the error ratio (2%) of the heap's, also where both stop at
-    # max_cut (before rounds split nearly best-first, BEST_FIRST, such
-    # points were up to 98% off where the heap's cut was exact).
-    assert (np.abs(lum_r - exact) <= rounds.error_bound[which] * (1 + 1e-9)).all()
-    assert (sizes == settings.max_cut).any()
-    assert (np.abs(lum_r - lum_h) <= settings.error_ratio * lum_h).all()
+    for max_cut in (300, 4000):
+        settings = CutSettings(max_cut=max_cut)
+        cuts = shade_lightcuts(points, floor, r.light_arrays, r.light_nodes, r.tree, r.tracer,
+                               settings)
+        lum = cuts.radiance @ LUMINANCE
+        assert (np.abs(lum - exact) <= cuts.error_bound * (1 + 1e-9)).all()
+        assert (cuts.cut_size == max_cut).any() == (max_cut == 300)
+        assert np.mean(np.abs(lum - exact) / exact) <= settings.error_ratio
 
 
 def test_degenerate_lights_stay_finite():

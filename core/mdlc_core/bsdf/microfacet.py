@@ -15,62 +15,72 @@ darker than Cycles').
 """
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 
 import numpy as np
+
+from ..jit import inline, vectorize
 
 ALPHA_MIN = 0.01  # roughness 0.1: sharper lobes are bounded and sampled as this
 _TABLE = 32
 
 
+@inline
 def ggx_d(cos_h, alpha):
-    """GGX normal distribution D for cos(angle(h, n))."""
+    """GGX normal distribution D for cos(angle(h, n)) (scalars)."""
     a2 = alpha * alpha
-    c2 = cos_h * cos_h
-    return a2 / (np.pi * np.maximum((c2 * (a2 - 1.0) + 1.0) ** 2, 1e-300))
+    t = cos_h * cos_h * (a2 - 1.0) + 1.0
+    return a2 / (math.pi * max(t * t, 1e-300))
 
 
-def _lambda(cos_t, alpha):
-    c2 = np.clip(cos_t * cos_t, 1e-12, 1.0)
-    return 0.5 * (np.sqrt(1.0 + alpha * alpha * (1.0 - c2) / c2) - 1.0)
+@inline
+def smith_lambda(cos_t, alpha):
+    c2 = min(max(cos_t * cos_t, 1e-12), 1.0)
+    return 0.5 * (math.sqrt(1.0 + alpha * alpha * (1.0 - c2) / c2) - 1.0)
 
 
+@vectorize("float64(float64, float64, float64)")
 def smith_g2(cos_i, cos_o, alpha):
-    """Height-correlated Smith masking-shadowing for cosines to the normal."""
-    return 1.0 / (1.0 + _lambda(cos_i, alpha) + _lambda(cos_o, alpha))
+    """Height-correlated Smith masking-shadowing for cosines to the normal
+    (a ufunc)."""
+    return 1.0 / (1.0 + smith_lambda(cos_i, alpha) + smith_lambda(cos_o, alpha))
 
 
-def lobe_terms(normal, wo, wi, alpha):
-    """(s (1 - k), s k) for unit normals, view and light directions (..., 3);
-    zero where wi is below the surface."""
-    cos_i = np.einsum("...i,...i->...", normal, wi)
-    cos_o = np.maximum(np.einsum("...i,...i->...", normal, wo), 1e-6)
-    h = wi + wo
-    h = h / np.maximum(np.linalg.norm(h, axis=-1, keepdims=True), 1e-30)
-    cos_h = np.clip(np.einsum("...i,...i->...", normal, h), 0.0, 1.0)
-    k = (1.0 - np.clip(np.einsum("...i,...i->...", h, wo), 0.0, 1.0)) ** 5
-    s = ggx_d(cos_h, alpha) * smith_g2(np.maximum(cos_i, 1e-6), cos_o, alpha) / (4.0 * cos_o)
-    s = np.where(cos_i > 0, s, 0.0)
+@inline
+def lobe_terms(nx, ny, nz, ox, oy, oz, wx, wy, wz, alpha):
+    """(s (1 - k), s k) for unit normal n, view wo and light direction w
+    (scalars); zero where w is below the surface."""
+    cos_i = nx * wx + ny * wy + nz * wz
+    if cos_i <= 0.0:
+        return 0.0, 0.0
+    cos_o = max(nx * ox + ny * oy + nz * oz, 1e-6)
+    hx, hy, hz = wx + ox, wy + oy, wz + oz
+    hn = max(math.sqrt(hx * hx + hy * hy + hz * hz), 1e-30)
+    hx, hy, hz = hx / hn, hy / hn, hz / hn
+    cos_h = min(max(nx * hx + ny * hy + nz * hz, 0.0), 1.0)
+    k = (1.0 - min(max(hx * ox + hy * oy + hz * oz, 0.0), 1.0)) ** 5
+    g2 = 1.0 / (1.0 + smith_lambda(max(cos_i, 1e-6), alpha) + smith_lambda(cos_o, alpha))
+    s = ggx_d(cos_h, alpha) * g2 / (4.0 * cos_o)
     return s * (1.0 - k), s * k
 
 
 def reflect(wo, normal):
-    """Mirror direction of wo about the normal."""
+    """Mirror direction of wo about the normal (arrays (..., 3))."""
     return 2.0 * np.einsum("...i,...i->...", wo, normal)[..., None] * normal - wo
 
 
-def max_d(cos_mirror_ub, alpha, alpha_hi=None):
+@inline
+def max_d(cos_mirror_ub, alpha_lo, alpha_hi):
     """Bound of D over light directions whose cosine to the mirror direction
-    is at most cos_mirror_ub: the angle from wi to the mirror direction is at
-    most twice the half vector's angle to the normal (reflection about h is
-    2-Lipschitz in h), so cos(h, n) <= sqrt((1 + cos_mirror_ub) / 2). With
-    alpha_hi, over every alpha in [alpha, alpha_hi] too: at a fixed angle
-    theta, D is largest at alpha = tan(theta)."""
-    cos_h = np.sqrt(0.5 * (1.0 + np.clip(cos_mirror_ub, -1.0, 1.0)))
-    if alpha_hi is not None:
-        tan_h = np.sqrt(np.maximum(1.0 - cos_h * cos_h, 0.0)) / np.maximum(cos_h, 1e-300)
-        alpha = np.clip(tan_h, alpha, alpha_hi)
-    return ggx_d(cos_h, alpha)
+    is at most cos_mirror_ub and alpha in [alpha_lo, alpha_hi]: the angle
+    from wi to the mirror direction is at most twice the half vector's
+    angle to the normal (reflection about h is 2-Lipschitz in h), so
+    cos(h, n) <= sqrt((1 + cos_mirror_ub) / 2); at a fixed angle theta, D
+    is largest at alpha = tan(theta)."""
+    cos_h = math.sqrt(0.5 * (1.0 + min(max(cos_mirror_ub, -1.0), 1.0)))
+    tan_h = math.sqrt(max(1.0 - cos_h * cos_h, 0.0)) / max(cos_h, 1e-300)
+    return ggx_d(cos_h, min(max(tan_h, alpha_lo), alpha_hi))
 
 
 def max_k(cos_o):

@@ -1,54 +1,91 @@
 """The exact integrator: every light point for every gather point, each pair
 with its own shadow ray. The ground truth for every approximation of the
-same discretisation; cost grows with gathers x lights."""
+same discretisation; cost grows with gathers x lights. Pair terms and
+shadow rays are the compiled ones of pair_terms.py, the cuts' own."""
 from __future__ import annotations
 
 import numpy as np
 
 from ..gather.points import ShadingPoints
+from ..jit import jit
 from ..lights.points import LightPoints
-from ..trace.shadow import shadow_rays
-from ..trace.tracer import Tracer, surface_steps
-from .pair_terms import shading_terms
+from ..trace.tracer import Tracer
+from .arrays import gather_points, light_arrays
+from .pair_terms import pair_term, shadow_ray
 
 PAIRS_PER_BLOCK = 1 << 18
+
+
+@jit
+def _block_rays(gp, lp, lobes, a, b, u, origin, direction, tmax, time, pair):
+    """Terms u ((b - a) x M, lobes) of gather points [a, b) with every light
+    point, and a shadow ray per pair whose terms are not zero (its index
+    into u in `pair`); returns the number of rays."""
+    m = len(lp.kind)
+    n = 0
+    for j in range(a, b):
+        for i in range(m):
+            k = (j - a) * m + i
+            uk = u[k]
+            if lp.time[i] >= 0 and lp.time[i] != gp.time[j]:
+                uk[:] = 0.0  # a pair counts only when its times match
+                continue
+            wx, wy, wz, dist = pair_term(gp, j, lp, i, lobes, uk)
+            lit = False
+            for lobe in range(lobes):
+                if uk[lobe] > 0.0:
+                    lit = True
+            if not lit:
+                continue
+            ox, oy, oz, dx, dy, dz, t = shadow_ray(gp, j, wx, wy, wz, dist, lp, i)
+            origin[n, 0], origin[n, 1], origin[n, 2] = ox, oy, oz
+            direction[n, 0], direction[n, 1], direction[n, 2] = dx, dy, dz
+            tmax[n] = t
+            time[n] = gp.time[j]
+            pair[n] = k
+            n += 1
+    return n
+
+
+@jit
+def _block_sum(coefficient, intensity, a, b, u, occluded, pair, n, out, rays):
+    """out[j] += sum over visible lights i and lobes l of coefficient[j, l]
+    x intensity[i] x u[pair (j, i), l]; rays[j] counts the shadow rays."""
+    m = len(intensity)
+    for r in range(n):
+        k = pair[r]
+        rays[a + k // m] += 1
+        if occluded[r]:
+            u[k, :] = 0.0
+    for j in range(a, b):
+        for i in range(m):
+            k = (j - a) * m + i
+            for lobe in range(u.shape[1]):
+                if u[k, lobe] > 0.0:
+                    for c in range(3):
+                        out[j, c] += coefficient[j, lobe, c] * intensity[i, c] * u[k, lobe]
 
 
 def shade_exact(points: ShadingPoints, lights: LightPoints,
                 tracer: Tracer) -> tuple[np.ndarray, np.ndarray]:
     """Radiance (P, 3) reaching the eye from the gather points, and the
-    shadow rays traced for each (P,).
-
-    For a block of B gather points each lobe's pair terms form a (B, M)
-    matrix T_l; pairs whose light point exists at another time instant than
-    the gather point and shadow rays zero entries, and the radiance is sum
-    over lobes of coefficient_l * (T_l @ I).
-    """
+    shadow rays traced for each (P,), in blocks of about PAIRS_PER_BLOCK
+    pairs (one Embree batch each)."""
     n, m = len(points), len(lights)
     out = np.zeros((n, 3))
     rays = np.zeros(n, np.int64)
     if n == 0 or m == 0:
         return out, rays
-    every_light = np.arange(m)[None, :]
-    timed = (lights.time >= 0).any()
-    steps = surface_steps(points.position, points.geometric_normal)
-    block = max(1, PAIRS_PER_BLOCK // (m * points.lobes))
+    gp, lp = gather_points(points), light_arrays(lights)
+    coefficient = np.ascontiguousarray(points.coefficient, np.float64)
+    block = max(1, PAIRS_PER_BLOCK // m)
+    size = block * m
+    u = np.zeros((size, points.lobes))
+    origin, direction = np.zeros((size, 3), np.float32), np.zeros((size, 3), np.float32)
+    tmax, time, pair = np.zeros(size, np.float32), np.zeros(size, np.int32), np.zeros(size, np.int64)
     for a in range(0, n, block):
         b = min(n, a + block)
-        rows = np.arange(a, b)[:, None]
-        t, w, dist = shading_terms(points, rows, lights, every_light)
-        if timed:  # a pair counts only when its times match
-            t *= ((lights.time[None, :] < 0)
-                  | (lights.time[None, :] == points.time[a:b, None]))[..., None]
-        gi, li = np.nonzero(t.max(axis=-1) > 0.0)
-        if len(gi) == 0:
-            continue
-        j = a + gi
-        rays += np.bincount(j, minlength=n)
-        origins, wl, tmax = shadow_rays(points, j, steps[j], w[gi, li], dist[gi, li],
-                                        lights.position[li])
-        blocked = tracer.occluded(origins, wl, tmax, points.time[j])
-        t[gi[blocked], li[blocked]] = 0.0
-        for lobe in range(points.lobes):
-            out[a:b] += points.coefficient[a:b, lobe] * (t[..., lobe] @ lights.intensity)
+        k = _block_rays(gp, lp, points.lobes, a, b, u, origin, direction, tmax, time, pair)
+        occluded = tracer.occluded(origin[:k], direction[:k], tmax[:k], time[:k])
+        _block_sum(coefficient, lp.intensity, a, b, u, occluded, pair, k, out, rays)
     return out, rays

@@ -1,48 +1,66 @@
-"""Cuts through the product graph of gather trees and the light tree
-(Multidimensional Lightcuts 2006); Lightcuts (2005) is the case of
-one-point gather trees.
+"""The compiled cut refinement (Multidimensional Lightcuts 2006; Lightcuts
+2005 with one-point gather trees): per group of gather points (a pixel) a
+max-heap of the cut's inexact pairs, refined largest bound first.
 
-A node of the product graph is a pair (gather cluster A, light cluster B);
-a cut is a set of pairs that partitions every gather point x light point
-pair of a group (a pixel). A pair contributes sum over lobes l of
-strength_A[l] * I_B * u_l, where u is the pair term (M G V per unit
-strength and intensity, shadow ray included) of A's representative gather
-point and B's representative light (the light tree's representative set
-is the group's; A's set is picked by the light representative). The cut
-starts at (gather root, light root) per light tree and is refined in rounds, vectorised over all groups of a band:
-every pair whose error bound exceeds error_ratio * max(group estimate,
-floor) (for MDLC's pixels also times min(1, sqrt(pixel_pairs / cut size)),
-settings.CutSettings; the bounds are bounds.PairBounds) is split on one
-side, the side whose cluster looks larger from the other (angular size of
-the box plus normal or mirror cone). The child that
-keeps both representatives keeps u; the other child costs one pair
-evaluation and one shadow ray, and all of a round's shadow rays go to
-Embree in one batch. Pairs of two leaves are exact and leave the working
-set. Pairs under the threshold are parked; when nothing is left to split,
-parked pairs are checked again against the final estimates (an estimate can
-fall as shadows are found) and reopened if needed, so on return every
-inexact pair of every cut is under the threshold or the cut has `max_cut`
-pairs.
+Resumable, so that Embree traces every shadow ray of a step in one batch:
+`refine_step` runs a window of groups side by side; each group splits
+pairs while its largest bound exceeds the threshold, up to PENDING shadow
+rays and SPLITS pairs per step, then `shade_cuts` traces the step's rays
+(one embreex call) and hands the results to the next step. A pair whose shadow
+ray is still in flight counts as visible in the group's estimate (an
+upper estimate: the threshold can only be too high, so a split it allows
+is one the exact estimate allows too); a group ends only when none is in
+flight and its largest bound is under the threshold (or the cut is full),
+so the stopping rule is the paper's.
+
+A pair is a record: gather node, light node, and u, the lobe terms (M G V
+per unit strength and intensity) of its representative pair, which the
+child that keeps both representatives carries on (it reuses the record);
+the other child is evaluated, with one shadow ray when its unoccluded
+term is not zero. Pairs of two leaves are exact and leave the heap.
+
+Memory: every group in the window owns a region of CAP = max_cut + roots
+records and heap slots; the window is sized so that its regions fit
+WINDOW_BYTES (kernel state per band worker).
 """
 from __future__ import annotations
 
+from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..gather.points import ShadingPoints
 from ..gather.tree import GatherTree, point_trees
-from ..lights.points import LightPoints
+from ..jit import inline, jit
 from ..lights.tree import LightTree
 from ..scene import LUMINANCE
 from ..settings import CutSettings
-from ..trace.shadow import shadow_rays
-from ..trace.tracer import Tracer, surface_steps
-from .bounds import NodeBounds, PairBounds
-from .pair_terms import shading_terms
+from ..trace.tracer import Tracer
+from .arrays import LightArrays, LightNodes, gather_nodes, gather_points
+from .bounds import gather_is_wider, pair_bound
+from .pair_terms import pair_term, shadow_ray
 
+PENDING = 64  # shadow rays a group may queue per step
+SPLITS = 128  # most splits of one group per step
+WINDOW_BYTES = 192 << 20
+WINDOW = 64  # groups refined side by side (cache-friendly, yet 4,096 rays a batch)
+IN_HEAP, IN_FLIGHT = 1, 2  # record flags
 
-BEST_FIRST = 0.125  # a round splits the pairs within this factor of the group's largest bound
+CutConfig = namedtuple("CutConfig", [
+    "error_ratio", "floor", "pixel_pairs", "max_cut", "roots", "luminance", "light_sets",
+    "gather_sets", "pending", "splits"])
+CutState = namedtuple("CutState", [
+    # per group
+    "total", "cut", "rays", "error", "slot_of",
+    # per window slot
+    "group", "pending", "heap_len", "free_len", "fresh",
+    # per slot region (slot x cap)
+    "heap_bound", "heap_rec", "rec_gather", "rec_light", "rec_u", "rec_flags", "free",
+    # the step's shadow rays
+    "ray_origin", "ray_direction", "ray_tmax", "ray_time", "ray_slot", "ray_rec",
+    # scalars: [next group to start, groups finished]
+    "counters"])
 
 
 @dataclass
@@ -56,174 +74,322 @@ class CutResult:
     shadow_rays: np.ndarray
 
 
-class PairTerms:
-    """Evaluates u, the lobe terms M G V per unit intensity (K, L), for
-    (gather point, light point) pairs, shadow rays included."""
+def new_state(groups: int, window: int, cap: int, lobes: int, roots: int) -> CutState:
+    rays = window * (PENDING + roots + 1)
+    return CutState(
+        np.zeros((groups, 3)), np.zeros(groups, np.int64), np.zeros(groups, np.int64),
+        np.zeros(groups), np.full(groups, -1, np.int64),
+        np.full(window, -1, np.int64), np.zeros(window, np.int64), np.zeros(window, np.int64),
+        np.zeros(window, np.int64), np.zeros(window, np.int64),
+        np.zeros(window * cap), np.zeros(window * cap, np.int32),
+        np.zeros(window * cap, np.int64), np.zeros(window * cap, np.int64),
+        np.zeros((window * cap, lobes)), np.zeros(window * cap, np.int8),
+        np.zeros(window * cap, np.int32),
+        np.zeros((rays, 3), np.float32), np.zeros((rays, 3), np.float32),
+        np.zeros(rays, np.float32), np.zeros(rays, np.int32), np.zeros(rays, np.int64),
+        np.zeros(rays, np.int64), np.zeros(2, np.int64))
 
-    def __init__(self, points: ShadingPoints, lights: LightPoints, tracer: Tracer):
-        self.points = points
-        self.steps = surface_steps(points.position, points.geometric_normal)
-        self.lights, self.tracer = lights, tracer
-        self.timed = bool((lights.time >= 0).any())
 
-    def visible_terms(self, g: np.ndarray, light: np.ndarray):
-        """(u (K, L), traced (K,) bool: a shadow ray was needed)."""
-        u, w, dist = shading_terms(self.points, g, self.lights, light)
-        if self.timed:  # a pair counts only when its times match
-            lt = self.lights.time[light]
-            u *= ((lt < 0) | (lt == self.points.time[g]))[:, None]
-        traced = u.max(axis=1) > 0
-        lit = np.nonzero(traced)[0]
-        if len(lit):
-            j = g[lit]
-            pts = self.points
-            o, wl, tmax = shadow_rays(pts, j, self.steps[j], w[lit], dist[lit],
-                                      self.lights.position[light[lit]])
-            u[lit[self.tracer.occluded(o, wl, tmax, pts.time[j])]] = 0.0
-        return u, traced
+# ---------------------------------------------------------------- heap
+
+
+@inline
+def _heap_push(hb, hr, base, n, bound, rec):
+    """Push (bound, rec) on the max-heap hb/hr[base:base + n]; returns n + 1."""
+    i = n
+    while i > 0:
+        parent = (i - 1) >> 1
+        if hb[base + parent] >= bound:
+            break
+        hb[base + i] = hb[base + parent]
+        hr[base + i] = hr[base + parent]
+        i = parent
+    hb[base + i] = bound
+    hr[base + i] = rec
+    return n + 1
+
+
+@inline
+def _heap_pop(hb, hr, base, n):
+    """Remove the top of the heap of n entries (read it before); returns n - 1."""
+    n -= 1
+    if n == 0:
+        return 0
+    bound, rec = hb[base + n], hr[base + n]
+    i = 0
+    while True:
+        child = 2 * i + 1
+        if child >= n:
+            break
+        if child + 1 < n and hb[base + child + 1] > hb[base + child]:
+            child += 1
+        if hb[base + child] <= bound:
+            break
+        hb[base + i] = hb[base + child]
+        hr[base + i] = hr[base + child]
+        i = child
+    hb[base + i] = bound
+    hr[base + i] = rec
+    return n
+
+
+# ---------------------------------------------------------------- pairs
+
+
+@inline
+def _add_contribution(total, g, gt, a, lt, b, u, sign):
+    """total[g] += sign x sum over lobes of strength_a,l x I_b x u_l."""
+    for c in range(3):
+        s = 0.0
+        for lobe in range(gt.lobes):
+            s += gt.strength[a, lobe, c] * u[lobe]
+        total[g, c] += sign * s * lt.intensity[b, c]
+
+
+@inline
+def _light_rep(lt, cfg, g, b):
+    return lt.rep[cfg.light_sets[g], b]
+
+
+@inline
+def _gather_rep(gt, cfg, g, a, light):
+    """The gather representative of pairs whose light representative is
+    `light`: the set is drawn from the light point and the group."""
+    k = (light * 2654435761 + g * 40503) % cfg.gather_sets
+    return gt.rep[k, a]
+
+
+@inline
+def _evaluate(gp, gt, lp, lt, cfg, st, s, g, a, b, rec, nray):
+    """Fill record rec with the pair (a, b)'s unoccluded terms; queue its
+    shadow ray when they are not zero. Returns the new ray count."""
+    light = _light_rep(lt, cfg, g, b)
+    j = _gather_rep(gt, cfg, g, a, light)
+    u = st.rec_u[rec]
+    st.rec_gather[rec] = a
+    st.rec_light[rec] = b
+    st.rec_flags[rec] = 0
+    if lp.time[light] >= 0 and lp.time[light] != gp.time[j]:
+        u[:] = 0.0  # the light point exists at another instant
+        return nray
+    wx, wy, wz, dist = pair_term(gp, j, lp, light, gt.lobes, u)
+    lit = False
+    for lobe in range(gt.lobes):
+        if u[lobe] > 0.0:
+            lit = True
+    if not lit:
+        return nray
+    ox, oy, oz, wx, wy, wz, tmax = shadow_ray(gp, j, wx, wy, wz, dist, lp, light)
+    st.ray_origin[nray, 0] = ox
+    st.ray_origin[nray, 1] = oy
+    st.ray_origin[nray, 2] = oz
+    st.ray_direction[nray, 0] = wx
+    st.ray_direction[nray, 1] = wy
+    st.ray_direction[nray, 2] = wz
+    st.ray_tmax[nray] = tmax
+    st.ray_time[nray] = gp.time[j]
+    st.ray_slot[nray] = s
+    st.ray_rec[nray] = rec
+    st.rec_flags[rec] = IN_FLIGHT
+    st.pending[s] += 1
+    st.rays[g] += 1
+    return nray + 1
+
+
+@inline
+def _alloc(st, s, cap):
+    """A free record of slot s: a released one, else the next never used."""
+    if st.free_len[s] > 0:
+        st.free_len[s] -= 1
+        return s * cap + st.free[s * cap + st.free_len[s]]
+    st.fresh[s] += 1
+    return s * cap + st.fresh[s] - 1
+
+
+@inline
+def _release(st, s, cap, rec):
+    st.free[s * cap + st.free_len[s]] = rec - s * cap
+    st.free_len[s] += 1
+
+
+@inline
+def _place(gt, lt, st, s, cap, rec):
+    """Put an evaluated record in the heap if its pair is inexact; an exact
+    one leaves (its record stays until its shadow ray returns)."""
+    a, b = st.rec_gather[rec], st.rec_light[rec]
+    if gt.left[a] >= 0 or lt.left[b] >= 0:
+        st.rec_flags[rec] = st.rec_flags[rec] | IN_HEAP
+        st.heap_len[s] = _heap_push(st.heap_bound, st.heap_rec, s * cap, st.heap_len[s],
+                                    pair_bound(gt, a, lt, b), rec)
+    elif st.rec_flags[rec] == 0:
+        _release(st, s, cap, rec)
+
+
+@inline
+def _threshold(cfg, st, g):
+    lum = (st.total[g, 0] * cfg.luminance[0] + st.total[g, 1] * cfg.luminance[1]
+           + st.total[g, 2] * cfg.luminance[2])
+    level = cfg.error_ratio * max(lum, cfg.floor[g])
+    if cfg.pixel_pairs > 0.0:
+        level *= min(1.0, np.sqrt(cfg.pixel_pairs / max(st.cut[g], 1)))
+    return level
+
+
+@inline
+def _start(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
+    """Open group g in window slot s: its initial cut, (gather root, light
+    root) per light tree it starts from."""
+    st.group[s] = g
+    st.slot_of[g] = s
+    st.pending[s] = 0
+    st.heap_len[s] = 0
+    st.free_len[s] = 0
+    st.fresh[s] = 0
+    a = gt.roots[g]
+    for r in range(cfg.roots.shape[1]):
+        b = cfg.roots[g, r]
+        if b < 0 or a < 0:
+            continue
+        rec = _alloc(st, s, cap)
+        nray = _evaluate(gp, gt, lp, lt, cfg, st, s, g, a, b, rec, nray)
+        _add_contribution(st.total, g, gt, a, lt, b, st.rec_u[rec], 1.0)
+        st.cut[g] += 1
+        _place(gt, lt, st, s, cap, rec)
+    return nray
+
+
+@inline
+def _split(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
+    """Split the pair on top of slot s's heap on the side whose cluster
+    looks larger; returns the new ray count."""
+    base = s * cap
+    rec = st.heap_rec[base]
+    st.heap_len[s] = _heap_pop(st.heap_bound, st.heap_rec, base, st.heap_len[s])
+    a, b = st.rec_gather[rec], st.rec_light[rec]
+    on_gather = gt.left[a] >= 0 and (lt.left[b] < 0 or gather_is_wider(gt, a, lt, b))
+    light = _light_rep(lt, cfg, g, b)
+    u = st.rec_u[rec]
+    _add_contribution(st.total, g, gt, a, lt, b, u, -1.0)
+    if on_gather:
+        first, second = gt.left[a], gt.right[a]
+        j = _gather_rep(gt, cfg, g, a, light)
+        keeps_first = _gather_rep(gt, cfg, g, first, light) == j
+    else:
+        first, second = lt.left[b], lt.right[b]
+        keeps_first = _light_rep(lt, cfg, g, first) == light
+    kept, new = (first, second) if keeps_first else (second, first)
+    ka, kb = (kept, b) if on_gather else (a, kept)
+    na, nb = (new, b) if on_gather else (a, new)
+    st.rec_gather[rec] = ka  # the kept child carries u (and a shadow ray in flight) on
+    st.rec_light[rec] = kb
+    st.rec_flags[rec] = st.rec_flags[rec] & IN_FLIGHT
+    _add_contribution(st.total, g, gt, ka, lt, kb, u, 1.0)
+    other = _alloc(st, s, cap)
+    nray = _evaluate(gp, gt, lp, lt, cfg, st, s, g, na, nb, other, nray)
+    _add_contribution(st.total, g, gt, na, lt, nb, st.rec_u[other], 1.0)
+    st.cut[g] += 1
+    _place(gt, lt, st, s, cap, rec)
+    _place(gt, lt, st, s, cap, other)
+    return nray
+
+
+@inline
+def _finish(gt, st, s, cap):
+    """Close slot s's group: its error bound is the sum of its heap's bounds."""
+    g = st.group[s]
+    e = 0.0
+    for k in range(st.heap_len[s]):
+        e += st.heap_bound[s * cap + k]
+    st.error[g] = e
+    st.group[s] = -1
+    st.counters[1] += 1
+
+
+@jit
+def refine_step(gp, gt, lp, lt, cfg, st, occluded, nprev, cap):
+    """One step: apply the previous step's shadow-ray results (occluded,
+    for its first nprev rays), refine every group of the window, open new
+    groups in free slots. Returns the number of rays queued in st.ray_*."""
+    for r in range(nprev):
+        s, rec = st.ray_slot[r], st.ray_rec[r]
+        st.pending[s] -= 1
+        st.rec_flags[rec] = st.rec_flags[rec] & IN_HEAP
+        g = st.group[s]
+        if occluded[r]:
+            u = st.rec_u[rec]
+            _add_contribution(st.total, g, gt, st.rec_gather[rec], lt, st.rec_light[rec], u,
+                              -1.0)
+            u[:] = 0.0
+        if st.rec_flags[rec] == 0:  # exact, out of the heap: done with
+            _release(st, s, cap, rec)
+    groups = len(gt.roots)
+    nray = 0
+    window = len(st.group)
+    for s in range(window):
+        if st.group[s] < 0:
+            if st.counters[0] >= groups:
+                continue
+            g = st.counters[0]
+            st.counters[0] += 1
+            nray = _start(gp, gt, lp, lt, cfg, st, s, g, cap, nray)
+        g = st.group[s]
+        splits = 0
+        while (splits < cfg.splits and st.pending[s] < cfg.pending and st.heap_len[s] > 0
+               and st.cut[g] < cfg.max_cut
+               and st.heap_bound[s * cap] > _threshold(cfg, st, g)):
+            nray = _split(gp, gt, lp, lt, cfg, st, s, g, cap, nray)
+            splits += 1
+        if st.pending[s] == 0 and splits < cfg.splits:
+            if (st.heap_len[s] == 0 or st.cut[g] >= cfg.max_cut
+                    or st.heap_bound[s * cap] <= _threshold(cfg, st, g)):
+                _finish(gt, st, s, cap)
+    return nray
+
 
 
 def shade_cuts(points: ShadingPoints, gather: GatherTree, floor: np.ndarray,
-               lights: LightPoints, tree: LightTree, node_bounds: NodeBounds, tracer: Tracer,
-               settings: CutSettings, pixel_pairs: float | None = None,
-               roots: np.ndarray | None = None) -> CutResult:
+               lights: LightArrays, tree: LightNodes, tracer: Tracer, settings: CutSettings,
+               roots: np.ndarray, pixel_pairs: float | None = None) -> CutResult:
     """Radiance reaching the eye through each group of gather points, by a
-    cut through the product of its gather tree and the light tree.
+    cut through the product of its gather tree and the light tree (tree:
+    the light tree's LightNodes, lights: its light points' LightArrays).
 
     floor (G,) is the absolute floor of each group in the gather points'
     units (the sum of its S_j x settings.floor). Pairs may keep a bound of
     error_ratio x the group's estimate, times min(1, sqrt(pixel_pairs /
     cut size)) when pixel_pairs is given (MDLC). roots (G, K), padded with
-    -1, are the light-tree roots each group's cut starts from (default:
-    every root for every group).
-    """
+    -1, are the light-tree roots each group's cut starts from."""
     groups = gather.groups
-    total = np.zeros((groups, 3))
-    cut = np.zeros(groups, np.int64)
-    rays = np.zeros(groups, np.int64)
-    error = np.zeros(groups)
-    active = np.nonzero(gather.roots >= 0)[0]
-    if len(active) == 0 or len(tree.roots) == 0 or (roots is not None and (roots < 0).all()):
-        return CutResult(total, cut, error, rays)
-    pairs = PairTerms(points, lights, tracer)
-    bound = PairBounds(gather, node_bounds)
-    eps, max_cut = settings.error_ratio, max(1, settings.max_cut)
-    light_set = gather.rep_set % len(tree.rep)
-    gather_sets = len(gather.rep)
-
-    def threshold():
-        """Per group (G,): the largest bound a cut pair may keep."""
-        level = eps * np.maximum(total @ LUMINANCE, floor)
-        if pixel_pairs is None:
-            return level
-        return level * np.minimum(1.0, np.sqrt(pixel_pairs / np.maximum(cut, 1)))
-
-    def light_rep(gn, ln):
-        return tree.rep[light_set[gather.group_of(gn)], ln]
-
-    def gather_rep(gn, light):
-        """The gather representative of pairs whose light representative is
-        `light`: the set is drawn from the light point and the group."""
-        k = (light * 2654435761 + gather.group_of(gn) * 40503) % gather_sets
-        return gather.rep[k, gn]
-
-    def evaluate(gn, ln):
-        light = light_rep(gn, ln)
-        u, traced = pairs.visible_terms(gather_rep(gn, light), light)
-        rays[:] += np.bincount(gather.group_of(gn[traced]), minlength=groups)
-        return u
-
-    def contribution(gn, ln, u):
-        return np.einsum("klc,kc,kl->kc", gather.strength[gn], tree.intensity[ln], u)
-
-    def add(group, value):
-        for c in range(3):
-            total[:, c] += np.bincount(group, weights=value[:, c], minlength=groups)
-
-    def inexact(gn, ln):
-        return (gather.left[gn] >= 0) | (tree.left[ln] >= 0)
-
-    # The initial cut: (gather root, light root) for every light tree.
-    if roots is None:
-        roots = np.broadcast_to(tree.roots, (groups, len(tree.roots)))
-    mine = roots[active] >= 0
-    gn = np.repeat(gather.roots[active], mine.sum(axis=1))
-    ln = roots[active][mine]
-    u = evaluate(gn, ln)
-    add(gather.group_of(gn), contribution(gn, ln, u))
-    cut[active] += mine.sum(axis=1)
-    keep = inexact(gn, ln)
-    gn, ln, u = gn[keep], ln[keep], u[keep]
-    b = bound(gn, ln)
-    parked = []
+    gt = gather_nodes(gather)
+    cap = settings.max_cut + roots.shape[1] + 1
+    window = int(min(max(groups, 1), WINDOW, max(16, WINDOW_BYTES // (cap * (33 + 8 * gt.lobes)))))
+    st = new_state(groups, window, cap, gt.lobes, roots.shape[1])
+    cfg = CutConfig(float(settings.error_ratio), np.ascontiguousarray(floor, np.float64),
+                    float(pixel_pairs or 0.0), int(max(1, settings.max_cut)),
+                    np.ascontiguousarray(roots, np.int64), LUMINANCE,
+                    np.ascontiguousarray(gt.rep_set % tree.rep.shape[0], np.int64),
+                    int(gt.rep.shape[0]), PENDING, SPLITS)
+    gp = gather_points(points)
+    occluded = np.zeros(0, np.bool_)
+    n = 0
     while True:
-        while len(gn):
-            group = gather.group_of(gn)
-            split = b > threshold()[group]
-            split &= cut[group] < max_cut
-            # Nearly best-first, as the strict heap: a round splits only the
-            # pairs within BEST_FIRST of their group's largest bound; the
-            # others wait in the working set for a later round.
-            top = np.zeros(groups)
-            np.maximum.at(top, group[split], b[split])
-            waiting = split & (b < BEST_FIRST * top[group])
-            split &= ~waiting
-            split = _limit_to_room(split, group, b, max_cut - cut)
-            rest = ~split & ~waiting
-            parked.append((gn[rest], ln[rest], u[rest], b[rest]))
-            wait = (gn[waiting], ln[waiting], u[waiting], b[waiting])
-            gn, ln, u, group = gn[split], ln[split], u[split], group[split]
-            if len(gn) == 0:
-                break
-            gather_side = gather.left[gn] >= 0
-            light_side = tree.left[ln] >= 0
-            gather_side &= ~light_side | bound.gather_is_wider(gn, ln)
-            first = np.where(gather_side, gather.left[gn], tree.left[ln])
-            second = np.where(gather_side, gather.right[gn], tree.right[ln])
-            on_gather = np.where(gather_side, first, gn)  # valid indices on both sides
-            on_light = np.where(gather_side, ln, first)
-            light = light_rep(gn, ln)
-            keeps_first = np.where(gather_side,
-                                   gather_rep(on_gather, light) == gather_rep(gn, light),
-                                   light_rep(gn, on_light) == light)
-            kept = np.where(keeps_first, first, second)
-            new = np.where(keeps_first, second, first)
-            kg, kl = np.where(gather_side, kept, gn), np.where(gather_side, ln, kept)
-            ng, nl = np.where(gather_side, new, gn), np.where(gather_side, ln, new)
-            u_new = evaluate(ng, nl)
-            # The kept pair carries u on; the new one is evaluated.
-            add(group, contribution(kg, kl, u) + contribution(ng, nl, u_new)
-                - contribution(gn, ln, u))
-            cut += np.bincount(group, minlength=groups)
-            gn, ln = np.concatenate([kg, ng]), np.concatenate([kl, nl])
-            u = np.concatenate([u, u_new])
-            keep = inexact(gn, ln)  # exact pairs leave the working set
-            gn, ln, u = gn[keep], ln[keep], u[keep]
-            b = np.concatenate([bound(gn, ln), wait[3]])
-            gn, ln = np.concatenate([gn, wait[0]]), np.concatenate([ln, wait[1]])
-            u = np.concatenate([u, wait[2]])
-        if not parked:
+        n = refine_step(gp, gt, lights, tree, cfg, st, occluded, n, cap)
+        if n == 0 and st.counters[1] >= groups:
             break
-        # Estimates moved since some pairs were parked: check them again.
-        gn, ln, u, b = (np.concatenate(a) for a in zip(*parked))
-        group = gather.group_of(gn)
-        reopen = (b > threshold()[group]) & (cut[group] < max_cut)
-        if not reopen.any():
-            error = np.bincount(group, weights=b, minlength=groups)
-            break
-        parked = [(gn[~reopen], ln[~reopen], u[~reopen], b[~reopen])]
-        gn, ln, u, b = gn[reopen], ln[reopen], u[reopen], b[reopen]
-    return CutResult(total, cut, error, rays)
+        if n:
+            occluded = tracer.occluded(st.ray_origin[:n], st.ray_direction[:n], st.ray_tmax[:n],
+                                       st.ray_time[:n])
+    return CutResult(st.total, st.cut, st.error, st.rays)
 
 
-def shade_lightcuts(points: ShadingPoints, floor: np.ndarray, lights: LightPoints,
-                    tree: LightTree, node_bounds: NodeBounds, tracer: Tracer,
+def shade_lightcuts(points: ShadingPoints, floor: np.ndarray, lights: LightArrays,
+                    tree: LightNodes, light_tree: LightTree, tracer: Tracer,
                     settings: CutSettings) -> CutResult:
     """Lightcuts (2005): one cut through the light tree per gather point
     (results per point), from the trees of light points that exist at the
     point's time instant; floor (P,) as for shade_cuts."""
-    return shade_cuts(points, point_trees(points), floor, lights, tree, node_bounds, tracer,
-                      settings, roots=roots_at(tree, points.time))
+    return shade_cuts(points, point_trees(points), floor, lights, tree, tracer, settings,
+                      roots_at(light_tree, points.time))
 
 
 def roots_at(tree: LightTree, time: np.ndarray) -> np.ndarray:
@@ -232,20 +398,3 @@ def roots_at(tree: LightTree, time: np.ndarray) -> np.ndarray:
     instant), -1 elsewhere."""
     seen = (tree.root_time[None, :] < 0) | (tree.root_time[None, :] == time[:, None])
     return np.where(seen, tree.roots[None, :], -1)
-
-
-def _limit_to_room(split: np.ndarray, g: np.ndarray, b: np.ndarray,
-                   room: np.ndarray) -> np.ndarray:
-    """Keep at most room[g] splits per group, those of largest bound."""
-    count = np.bincount(g[split], minlength=len(room))
-    over = count > room
-    if not over.any():
-        return split
-    idx = np.nonzero(split & over[g])[0]
-    order = idx[np.lexsort((-b[idx], g[idx]))]
-    gs = g[order]
-    start = np.searchsorted(gs, gs, side="left")
-    rank = np.arange(len(order)) - start
-    split = split.copy()
-    split[order[rank >= room[gs]]] = False
-    return split

@@ -4,12 +4,10 @@ samples that hit a rough surface become them (shading_points)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-if TYPE_CHECKING:  # gather/eye.py imports trace/shadow.py, which imports this module
-    from .eye import EyeSamples
+from .eye import EyeSamples
 
 
 @dataclass

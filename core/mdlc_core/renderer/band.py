@@ -81,8 +81,8 @@ def _light_sum(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight
         cut = sum_by(slot, np.full(len(points), float(len(p.lights))), n)
         bound, max_cut = np.zeros(n), len(p.lights)
     elif method == "LIGHTCUTS":
-        res = shade_lightcuts(points, weight * floor, p.lights, p.tree,
-                              p.node_bounds, p.tracer, p.settings.cut)
+        res = shade_lightcuts(points, weight * floor, p.light_arrays, p.light_nodes, p.tree,
+                              p.tracer, p.settings.cut)
         rgb, bound = sum_by(slot, res.radiance, n), sum_by(slot, res.error_bound, n)
         cut = sum_by(slot, res.cut_size.astype(np.float64), n)
         rays = sum_by(slot, res.shadow_rays.astype(np.float64), n)
@@ -107,8 +107,8 @@ def _mdlc(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.
     always = np.where(tree.root_time < 0, tree.roots, -1)
     gather = build_gather_trees(points, slot, n, p.normal_scale, st.seed)
     seconds["gather_trees"] = time.perf_counter() - t0
-    res = shade_cuts(points, gather, floor, p.lights, tree, p.node_bounds, p.tracer,
-                     st.cut, st.cut.pixel_pairs, np.broadcast_to(always, (n, len(always))))
+    res = shade_cuts(points, gather, floor, p.light_arrays, p.light_nodes, p.tracer, st.cut,
+                     np.broadcast_to(always, (n, len(always))), st.cut.pixel_pairs)
     out = [res.radiance, res.cut_size, res.error_bound, res.shadow_rays]
     max_cut = int(res.cut_size.max(initial=0))
     if (tree.root_time >= 0).any():
@@ -124,8 +124,8 @@ def _mdlc(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.
         roots = np.where(tree.root_time[None, :] == at[:, None], tree.roots[None, :], -1)
         sub_floor = np.bincount(group, weights=weight[order],
                                 minlength=len(groups)) * st.cut.floor
-        res = shade_cuts(sub, gather, sub_floor, p.lights, tree, p.node_bounds,
-                         p.tracer, st.cut, st.cut.pixel_pairs, roots)
+        res = shade_cuts(sub, gather, sub_floor, p.light_arrays, p.light_nodes, p.tracer,
+                         st.cut, roots, st.cut.pixel_pairs)
         pixel = groups // instants
         for k, values in enumerate([res.radiance, res.cut_size, res.error_bound,
                                     res.shadow_rays]):
@@ -155,7 +155,7 @@ def shade_band(p: PreparedScene, px: np.ndarray, py: np.ndarray) -> BandResult:
     points = shading_points(s, lit, rep_set[lit])
     n = len(px)
     lights_sum = _light_sum(p, points, slot[lit], s.weight[lit], n)
-    direct = emitted_radiance(p.scene.lights, s.origin, s.direction, s.t) + s.emission
+    direct = emitted_radiance(p.shapes, s.origin, s.direction, s.t) + s.emission
     # The background seen directly (unless the film is transparent) and
     # in mirrors and through glass.
     seen = ~s.hit & (s.covered | (not p.scene.film_transparent))

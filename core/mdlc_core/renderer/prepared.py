@@ -12,11 +12,12 @@ import numpy as np
 from ..bsdf.materials import MaterialTable
 from ..camera.model import CameraModel
 from ..camera.pixel_filter import PixelFilter
-from ..cuts.bounds import NodeBounds
+from ..cuts import arrays
 from ..lights.emissive import emissive_light_points
 from ..lights.points import LightPoints
 from ..lights.scene_lights import discretise_lights
 from ..lights.tree import build_light_tree
+from ..lights.visible import visible_shapes
 from ..lights.vpl import trace_vpls
 from ..lights.world import world_light_points
 from ..scene import Scene
@@ -28,8 +29,10 @@ from .film import RenderStats
 
 class PreparedScene:
     """A scene and its settings prepared for shading: camera, geometry,
-    tracer, materials, lights (LightPoints, VPLs included), tree and
-    node_bounds (None when the method sums every pair exactly), filter,
+    tracer, materials, lights (LightPoints, VPLs included) and
+    light_arrays (the same for the compiled kernels), tree and light_nodes
+    (LightTree and its kernel arrays; None when the method sums every pair
+    exactly), shapes (the light shapes eye rays see), filter,
     normal_scale (the gather trees' normal weight) and stats (RenderStats
     with the preparation's counts and `seconds` per stage)."""
 
@@ -66,13 +69,15 @@ class PreparedScene:
         if settings.method not in METHODS:
             raise ValueError(f"unknown method {settings.method!r}")
         self.stats.method = settings.method
-        self.tree = self.node_bounds = None
+        self.light_arrays = arrays.light_arrays(self.lights)
+        self.shapes = visible_shapes(scene.lights)
+        self.tree = self.light_nodes = None
         # A few hundred light points are cheaper summed exactly than cut: a
         # cut node costs about ten times an exact pair in bookkeeping.
         if settings.method != "EXACT" and len(self.lights) > settings.exact_below:
             self.tree = build_light_tree(self.lights, settings.tree_builder, sampling.seed,
                                          settings.cut.representatives)
-            self.node_bounds = NodeBounds(self.tree)
+            self.light_nodes = arrays.light_nodes(self.tree)
         # The gather trees' split key weighs normals by the scene diagonal / 8.
         v = g.vertices
         self.normal_scale = float(np.linalg.norm(v.max(0) - v.min(0))) / 8.0 if len(v) else 1.0

@@ -48,7 +48,8 @@ class Renderer:
     lights = _prepared("lights")
     filter = _prepared("filter")
     tree = _prepared("tree")
-    node_bounds = _prepared("node_bounds")
+    light_nodes = _prepared("light_nodes")
+    light_arrays = _prepared("light_arrays")
     normal_scale = _prepared("normal_scale")
 
     def region(self) -> tuple[int, int, int, int]:
