@@ -35,7 +35,7 @@ def test_a_cut_dropping_10_percent_of_a_child_fails(method, monkeypatch):
     def lossy(tree):
         out = nodes(tree)
         odd = (tree.left < 0) & (np.arange(len(tree.left)) % 2 == 1)  # leaf i is light i
-        out.intensity[odd] *= 0.9
+        out.node[odd, arrays.N_INTENSITY:arrays.N_INTENSITY + 3] *= 0.9
         return out
 
     monkeypatch.setattr(arrays, "light_nodes", lossy)

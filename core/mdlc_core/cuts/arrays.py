@@ -21,12 +21,16 @@ from ..sampling import frames
 from ..scene import LUMINANCE
 from ..trace.tracer import surface_steps
 
-LightArrays = namedtuple("LightArrays", [
-    "kind", "position", "normal", "intensity", "falloff_offset", "min_distance2",
-    "spread_tan", "spread_norm", "spot_cos_half", "spot_to_local", "spot_smooth", "time"])
-LightNodes = namedtuple("LightNodes", [
-    "kind", "intensity", "centre", "half", "diagonal", "cone_frame", "cone_half", "emit_max",
-    "falloff_min", "clamp_min", "left", "right", "rep"])
+# Light points: one row of `point` per light point (what a pair term reads,
+# in two cache lines), columns:
+L_POSITION, L_NORMAL, L_FALLOFF, L_MIN_D2, L_SPREAD_TAN, L_SPREAD_NORM = 0, 3, 6, 7, 8, 9
+L_SPOT_COS, L_SPOT_SMOOTH, L_KIND, L_TIME = 10, 11, 12, 13
+LightArrays = namedtuple("LightArrays", ["point", "spot_to_local", "intensity"])
+# Light-tree nodes: one row of `node` per node (what a pair bound reads),
+# columns:
+N_CENTRE, N_HALF, N_INTENSITY, N_FALLOFF, N_CLAMP, N_CONE_HALF = 0, 3, 6, 9, 10, 11
+N_EMIT, N_DIAGONAL, N_KIND = 12, 13, 14
+LightNodes = namedtuple("LightNodes", ["node", "cone_frame", "child", "rep"])
 GatherPoints = namedtuple("GatherPoints", [
     "position", "normal", "geometric_normal", "wo", "alpha", "time", "steps", "terminator",
     "cutoff"])
@@ -45,20 +49,41 @@ def _i(x):
 
 
 def light_arrays(lights: LightPoints) -> LightArrays:
-    return LightArrays(np.ascontiguousarray(lights.kind, np.int8), _f(lights.position),
-                       _f(lights.normal), _f(lights.intensity), _f(lights.falloff_offset),
-                       _f(lights.min_distance2), _f(lights.spread_tan), _f(lights.spread_norm),
-                       _f(lights.spot_cos_half), _f(lights.spot_to_local), _f(lights.spot_smooth),
-                       np.ascontiguousarray(lights.time, np.int32))
+    """point (M, 16) float64 with the L_* columns (kind and time as floats),
+    spot_to_local (M, 3, 3), intensity (M, 3)."""
+    point = np.zeros((len(lights), 16))
+    point[:, L_POSITION:L_POSITION + 3] = lights.position
+    point[:, L_NORMAL:L_NORMAL + 3] = lights.normal
+    point[:, L_FALLOFF] = lights.falloff_offset
+    point[:, L_MIN_D2] = lights.min_distance2
+    point[:, L_SPREAD_TAN] = lights.spread_tan
+    point[:, L_SPREAD_NORM] = lights.spread_norm
+    point[:, L_SPOT_COS] = lights.spot_cos_half
+    point[:, L_SPOT_SMOOTH] = lights.spot_smooth
+    point[:, L_KIND] = lights.kind
+    point[:, L_TIME] = lights.time
+    return LightArrays(point, _f(lights.spot_to_local), _f(lights.intensity))
 
 
 def light_nodes(tree: LightTree) -> LightNodes:
+    """node (N, 16) float64 with the N_* columns (box centre and half
+    extents, summed intensity, smallest falloff offset and distance clamp,
+    emission cone half-angle, largest emission factor, box diagonal, kind),
+    cone_frame (N, 3, 3) of the emission cones, child (N, 2) (-1: a leaf),
+    rep (N, R) representative light points per set."""
     half = 0.5 * (tree.hi - tree.lo)
-    return LightNodes(np.ascontiguousarray(tree.kind, np.int8), _f(tree.intensity),
-                      _f(0.5 * (tree.lo + tree.hi)), _f(half),
-                      _f(2.0 * np.linalg.norm(half, axis=1)), _f(frames(tree.axis)),
-                      _f(tree.half), _f(tree.emit_max), _f(tree.falloff_min),
-                      _f(tree.clamp_min), _i(tree.left), _i(tree.right), _i(tree.rep))
+    node = np.zeros((len(tree), 16))
+    node[:, N_CENTRE:N_CENTRE + 3] = 0.5 * (tree.lo + tree.hi)
+    node[:, N_HALF:N_HALF + 3] = half
+    node[:, N_INTENSITY:N_INTENSITY + 3] = tree.intensity
+    node[:, N_FALLOFF] = tree.falloff_min
+    node[:, N_CLAMP] = tree.clamp_min
+    node[:, N_CONE_HALF] = tree.half
+    node[:, N_EMIT] = tree.emit_max
+    node[:, N_DIAGONAL] = 2.0 * np.linalg.norm(half, axis=1)
+    node[:, N_KIND] = tree.kind
+    return LightNodes(node, _f(frames(tree.axis)), _i(np.stack([tree.left, tree.right], axis=1)),
+                      _i(tree.rep.T))
 
 
 def gather_points(points: ShadingPoints) -> GatherPoints:

@@ -27,6 +27,8 @@ import numpy as np
 from ..bsdf.microfacet import max_d
 from ..jit import inline, jit
 from ..lights.points import DIRECTIONAL, ORIENTED
+from .arrays import (N_CENTRE, N_CLAMP, N_CONE_HALF, N_DIAGONAL, N_EMIT, N_FALLOFF, N_HALF,
+                     N_INTENSITY, N_KIND)
 
 BIG = 1e30  # an unbounded factor (a gather point inside a light box)
 
@@ -65,10 +67,10 @@ def widen(cos_ub, half):
 def pair_bound(gt, a, lt, b):
     """Bound (luminance) of the pair (gather node a of GatherNodes gt, light
     node b of LightNodes lt)."""
-    kind = lt.kind[b]
+    kind = lt.node[b, N_KIND]
     directional = kind == DIRECTIONAL
-    cx, cy, cz = lt.centre[b, 0], lt.centre[b, 1], lt.centre[b, 2]
-    hx, hy, hz = lt.half[b, 0], lt.half[b, 1], lt.half[b, 2]
+    cx, cy, cz = lt.node[b, N_CENTRE + 0], lt.node[b, N_CENTRE + 1], lt.node[b, N_CENTRE + 2]
+    hx, hy, hz = lt.node[b, N_HALF + 0], lt.node[b, N_HALF + 1], lt.node[b, N_HALF + 2]
     if not directional:  # the Minkowski box light box - gather box
         cx -= gt.centre[a, 0]
         cy -= gt.centre[a, 1]
@@ -84,12 +86,12 @@ def pair_bound(gt, a, lt, b):
         gx = max(abs(cx) - hx, 0.0)
         gy = max(abs(cy) - hy, 0.0)
         gz = max(abs(cz) - hz, 0.0)
-        d2 = max(gx * gx + gy * gy + gz * gz + lt.falloff_min[b], lt.clamp_min[b])
+        d2 = max(gx * gx + gy * gy + gz * gz + lt.node[b, N_FALLOFF], lt.node[b, N_CLAMP])
         g = min(1.0 / d2, BIG) if d2 > 0.0 else BIG
     if kind == ORIENTED:  # directions from the lights to the gather points
         c = max_cosine(lt.cone_frame[b], -cx, -cy, -cz, hx, hy, hz)
-        g *= widen(c, lt.cone_half[b]) * lt.emit_max[b]
-    ir, ig, ib = lt.intensity[b, 0], lt.intensity[b, 1], lt.intensity[b, 2]
+        g *= widen(c, lt.node[b, N_CONE_HALF]) * lt.node[b, N_EMIT]
+    ir, ig, ib = lt.node[b, N_INTENSITY + 0], lt.node[b, N_INTENSITY + 1], lt.node[b, N_INTENSITY + 2]
     w = gt.weight[a]
     m = cos_n * (ir * w[0, 0] + ig * w[0, 1] + ib * w[0, 2])
     if gt.lobes == 3:
@@ -105,16 +107,16 @@ def gather_is_wider(gt, a, lt, b):
     """Which side of a pair to split: True where the gather cluster subtends
     the larger angle (its box seen from the light box plus its normal and
     mirror cones) than the light cluster seen from it."""
-    light_diag, gather_diag = lt.diagonal[b], gt.diagonal[a]
-    dx = lt.centre[b, 0] - gt.centre[a, 0]
-    dy = lt.centre[b, 1] - gt.centre[a, 1]
-    dz = lt.centre[b, 2] - gt.centre[a, 2]
+    light_diag, gather_diag = lt.node[b, N_DIAGONAL], gt.diagonal[a]
+    dx = lt.node[b, N_CENTRE + 0] - gt.centre[a, 0]
+    dy = lt.node[b, N_CENTRE + 1] - gt.centre[a, 1]
+    dz = lt.node[b, N_CENTRE + 2] - gt.centre[a, 2]
     dist = max(math.sqrt(dx * dx + dy * dy + dz * dz),
                0.5 * (light_diag + gather_diag) + 1e-12)
     cone = gt.normal_half[a]
     if gt.lobes == 3:
         cone += gt.mirror_half[a]
-    if lt.kind[b] == DIRECTIONAL:
+    if lt.node[b, N_KIND] == DIRECTIONAL:
         return cone > light_diag
     return gather_diag / dist + cone > light_diag / dist
 

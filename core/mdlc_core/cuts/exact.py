@@ -10,7 +10,7 @@ from ..gather.points import ShadingPoints
 from ..jit import jit
 from ..lights.points import LightPoints
 from ..trace.tracer import Tracer
-from .arrays import gather_points, light_arrays
+from .arrays import L_TIME, gather_points, light_arrays
 from .pair_terms import pair_term, shadow_ray
 
 PAIRS_PER_BLOCK = 1 << 18
@@ -21,13 +21,13 @@ def _block_rays(gp, lp, lobes, a, b, u, origin, direction, tmax, time, pair):
     """Terms u ((b - a) x M, lobes) of gather points [a, b) with every light
     point, and a shadow ray per pair whose terms are not zero (its index
     into u in `pair`); returns the number of rays."""
-    m = len(lp.kind)
+    m = len(lp.point)
     n = 0
     for j in range(a, b):
         for i in range(m):
             k = (j - a) * m + i
             uk = u[k]
-            if lp.time[i] >= 0 and lp.time[i] != gp.time[j]:
+            if lp.point[i, L_TIME] >= 0 and lp.point[i, L_TIME] != gp.time[j]:
                 uk[:] = 0.0  # a pair counts only when its times match
                 continue
             wx, wy, wz, dist = pair_term(gp, j, lp, i, lobes, uk)

@@ -22,6 +22,8 @@ import numpy as np
 from ..bsdf.microfacet import lobe_terms
 from ..jit import inline, jit, vectorize
 from ..lights.points import DIRECTIONAL, NO_SPOT, ORIENTED
+from .arrays import (L_FALLOFF, L_KIND, L_MIN_D2, L_NORMAL, L_POSITION, L_SPOT_COS, L_SPOT_SMOOTH,
+                     L_SPREAD_NORM, L_SPREAD_TAN)
 
 
 @inline
@@ -82,8 +84,8 @@ def pair_term(gp, j, lp, i, lobes, u):
     direction to the light and its distance (inf: directional)."""
     px, py, pz = gp.position[j, 0], gp.position[j, 1], gp.position[j, 2]
     nx, ny, nz = gp.normal[j, 0], gp.normal[j, 1], gp.normal[j, 2]
-    kind = lp.kind[i]
-    tx, ty, tz = lp.position[i, 0], lp.position[i, 1], lp.position[i, 2]
+    kind = lp.point[i, L_KIND]
+    tx, ty, tz = lp.point[i, L_POSITION + 0], lp.point[i, L_POSITION + 1], lp.point[i, L_POSITION + 2]
     if kind == DIRECTIONAL:
         vx, vy, vz = tx, ty, tz
     else:
@@ -96,17 +98,17 @@ def pair_term(gp, j, lp, i, lobes, u):
     if kind == DIRECTIONAL:
         dist = math.inf
     else:
-        g = 1.0 / max(max(d2 + lp.falloff_offset[i], lp.min_distance2[i]), 1e-30)
+        g = 1.0 / max(max(d2 + lp.point[i, L_FALLOFF], lp.point[i, L_MIN_D2]), 1e-30)
     if kind == ORIENTED:
-        f = max(-dot3(lp.normal[i, 0], lp.normal[i, 1], lp.normal[i, 2], wx, wy, wz), 0.0)
-        g *= f * spread_factor(f, lp.spread_tan[i], lp.spread_norm[i])
-    cos_half = lp.spot_cos_half[i]
+        f = max(-dot3(lp.point[i, L_NORMAL + 0], lp.point[i, L_NORMAL + 1], lp.point[i, L_NORMAL + 2], wx, wy, wz), 0.0)
+        g *= f * spread_factor(f, lp.point[i, L_SPREAD_TAN], lp.point[i, L_SPREAD_NORM])
+    cos_half = lp.point[i, L_SPOT_COS]
     if cos_half > NO_SPOT:
         m = lp.spot_to_local[i]
         lx = -(m[0, 0] * wx + m[0, 1] * wy + m[0, 2] * wz)
         ly = -(m[1, 0] * wx + m[1, 1] * wy + m[1, 2] * wz)
         lz = -(m[2, 0] * wx + m[2, 1] * wy + m[2, 2] * wz)
-        g *= spot_mask(lx, ly, lz, cos_half, lp.spot_smooth[i])
+        g *= spot_mask(lx, ly, lz, cos_half, lp.point[i, L_SPOT_SMOOTH])
     u[0] = g * max(dot3(nx, ny, nz, wx, wy, wz), 0.0)
     if lobes == 3:
         s1, s2 = lobe_terms(nx, ny, nz, gp.wo[j, 0], gp.wo[j, 1], gp.wo[j, 2], wx, wy, wz,
@@ -149,9 +151,9 @@ def shadow_ray(gp, j, wx, wy, wz, dist, lp, i):
             oz = pz + amount * gp.terminator[j, 2] + sz
     if not dist < math.inf:
         return ox, oy, oz, wx, wy, wz, 3.0e38
-    vx = lp.position[i, 0] - ox
-    vy = lp.position[i, 1] - oy
-    vz = lp.position[i, 2] - oz
+    vx = lp.point[i, L_POSITION + 0] - ox
+    vy = lp.point[i, L_POSITION + 1] - oy
+    vz = lp.point[i, L_POSITION + 2] - oz
     d = math.sqrt(vx * vx + vy * vy + vz * vz)
     inv = 1.0 / max(d, 1e-30)
     return ox, oy, oz, vx * inv, vy * inv, vz * inv, d * (1.0 - 1e-6) - 1e-6

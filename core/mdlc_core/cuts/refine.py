@@ -37,7 +37,7 @@ from ..lights.tree import LightTree
 from ..scene import LUMINANCE
 from ..settings import CutSettings
 from ..trace.tracer import Tracer
-from .arrays import LightArrays, LightNodes, gather_nodes, gather_points
+from .arrays import L_TIME, N_INTENSITY, LightArrays, LightNodes, gather_nodes, gather_points
 from .bounds import gather_is_wider, pair_bound
 from .pair_terms import pair_term, shadow_ray
 
@@ -143,12 +143,12 @@ def _add_contribution(total, g, gt, a, lt, b, u, sign):
         s = 0.0
         for lobe in range(gt.lobes):
             s += gt.strength[a, lobe, c] * u[lobe]
-        total[g, c] += sign * s * lt.intensity[b, c]
+        total[g, c] += sign * s * lt.node[b, N_INTENSITY + c]
 
 
 @inline
 def _light_rep(lt, cfg, g, b):
-    return lt.rep[cfg.light_sets[g], b]
+    return lt.rep[b, cfg.light_sets[g]]
 
 
 @inline
@@ -169,7 +169,7 @@ def _evaluate(gp, gt, lp, lt, cfg, st, s, g, a, b, rec, nray):
     st.rec_gather[rec] = a
     st.rec_light[rec] = b
     st.rec_flags[rec] = 0
-    if lp.time[light] >= 0 and lp.time[light] != gp.time[j]:
+    if lp.point[light, L_TIME] >= 0 and lp.point[light, L_TIME] != gp.time[j]:
         u[:] = 0.0  # the light point exists at another instant
         return nray
     wx, wy, wz, dist = pair_term(gp, j, lp, light, gt.lobes, u)
@@ -217,7 +217,7 @@ def _place(gt, lt, st, s, cap, rec):
     """Put an evaluated record in the heap if its pair is inexact; an exact
     one leaves (its record stays until its shadow ray returns)."""
     a, b = st.rec_gather[rec], st.rec_light[rec]
-    if gt.left[a] >= 0 or lt.left[b] >= 0:
+    if gt.left[a] >= 0 or lt.child[b, 0] >= 0:
         st.rec_flags[rec] = st.rec_flags[rec] | IN_HEAP
         st.heap_len[s] = _heap_push(st.heap_bound, st.heap_rec, s * cap, st.heap_len[s],
                                     pair_bound(gt, a, lt, b), rec)
@@ -266,7 +266,7 @@ def _split(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
     rec = st.heap_rec[base]
     st.heap_len[s] = _heap_pop(st.heap_bound, st.heap_rec, base, st.heap_len[s])
     a, b = st.rec_gather[rec], st.rec_light[rec]
-    on_gather = gt.left[a] >= 0 and (lt.left[b] < 0 or gather_is_wider(gt, a, lt, b))
+    on_gather = gt.left[a] >= 0 and (lt.child[b, 0] < 0 or gather_is_wider(gt, a, lt, b))
     light = _light_rep(lt, cfg, g, b)
     u = st.rec_u[rec]
     _add_contribution(st.total, g, gt, a, lt, b, u, -1.0)
@@ -275,7 +275,7 @@ def _split(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
         j = _gather_rep(gt, cfg, g, a, light)
         keeps_first = _gather_rep(gt, cfg, g, first, light) == j
     else:
-        first, second = lt.left[b], lt.right[b]
+        first, second = lt.child[b, 0], lt.child[b, 1]
         keeps_first = _light_rep(lt, cfg, g, first) == light
     kept, new = (first, second) if keeps_first else (second, first)
     ka, kb = (kept, b) if on_gather else (a, kept)
@@ -367,7 +367,7 @@ def shade_cuts(points: ShadingPoints, gather: GatherTree, floor: np.ndarray,
     cfg = CutConfig(float(settings.error_ratio), np.ascontiguousarray(floor, np.float64),
                     float(pixel_pairs or 0.0), int(max(1, settings.max_cut)),
                     np.ascontiguousarray(roots, np.int64), LUMINANCE,
-                    np.ascontiguousarray(gt.rep_set % tree.rep.shape[0], np.int64),
+                    np.ascontiguousarray(gt.rep_set % tree.rep.shape[1], np.int64),
                     int(gt.rep.shape[0]), PENDING, SPLITS)
     gp = gather_points(points)
     occluded = np.zeros(0, np.bool_)

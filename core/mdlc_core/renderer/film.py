@@ -10,6 +10,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..trace.tracer import Tracer
+from .memory import peak_resident_bytes
+
 if TYPE_CHECKING:  # renderer/band.py imports this module
     from .band import BandResult
 
@@ -39,6 +42,11 @@ class RenderStats:
     core_seconds: dict = field(default_factory=dict)
     """Thread time summed over bands: eye rays and shading ("eye"), gather
     trees ("gather_trees"), the sum over pairs, exact or by cuts ("lights_sum")."""
+    ray_seconds: dict = field(default_factory=dict)
+    """Thread time inside Embree per kind of ray ("camera", "shadow", and
+    "light" for VPL paths, traced while preparing)."""
+    peak_memory: int = 0
+    """Peak resident memory of the process at the end of the render, bytes."""
     camera_inside: bool = False
     nonfinite: dict = field(default_factory=dict)
     """Non-finite values (NaN or Inf) the core produced, per RenderOutput
@@ -146,8 +154,11 @@ class Film:
         self.back += res.back
         self.hits += res.hits
 
-    def finish(self, shadow_rays: int) -> None:
-        """The counts known once every band is in: the shadow rays traced,
-        and whether the camera saw mostly back faces (inside an object)."""
-        self.stats.shadow_rays = shadow_rays
+    def finish(self, tracer: Tracer) -> None:
+        """The counts known once every band is in: the shadow rays traced and
+        the time inside Embree, the peak memory, and whether the camera saw
+        mostly back faces (inside an object)."""
+        self.stats.shadow_rays = tracer.shadow_rays
+        self.stats.ray_seconds = dict(tracer.seconds)
+        self.stats.peak_memory = peak_resident_bytes()
         self.stats.camera_inside = self.hits > 0 and self.back > 0.95 * self.stats.eye_rays

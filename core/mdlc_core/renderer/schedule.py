@@ -22,6 +22,9 @@ from .film import Film, RenderOutput
 from .prepared import PreparedScene
 
 
+BANDS_PER_CORE = 8  # bands per core at least (the last ones run while other cores idle)
+
+
 class Cancelled(Exception):
     """The caller asked the render to stop."""
 
@@ -64,18 +67,21 @@ class Renderer:
         return shade_band(self.prepared, px, py)
 
     def _bands(self, pixels: int) -> list[tuple[int, int]]:
-        """Contiguous runs of the region's pixels (row-major from the bottom),
-        sized so each band costs about `pairs_per_band` pairs and holds at
-        most `max_band_gathers` gather points: cancelling and progress stay
-        responsive at any sample or light count."""
+        """Contiguous runs of the region's pixels (row-major from the bottom):
+        at least BANDS_PER_CORE per core, so the cores finish close together
+        (a core idles at most about one band at the end), and at most
+        `max_band_pixels` pixels and `max_band_gathers` gather points, so
+        cancelling and progress stay responsive. The cut kernel's memory does
+        not grow with the band (cuts/refine.py refines a window of pixels at
+        a time); the exact sum's does, so its bands also hold at most about
+        `pairs_per_band` pairs."""
         st = self.settings
         spp = max(1, st.eye_samples)
-        per_pixel = spp * len(self.lights)
-        if self.tree is not None:  # a cut costs about its size, a few hundred at most
-            per_cut = min(len(self.lights), st.cut.max_cut, 256)
-            per_pixel = per_cut + spp if st.method == "MDLC" else spp * per_cut
-        per = min(st.pairs_per_band // max(1, per_pixel), st.max_band_gathers // spp)
-        per = int(np.clip(per, 16, st.max_band_pixels))
+        per = min(st.max_band_pixels, st.max_band_gathers // spp,
+                  -(-pixels // (BANDS_PER_CORE * parallel.THREADS)))
+        if self.tree is None:  # every pair is summed
+            per = min(per, st.pairs_per_band // max(1, spp * len(self.lights)))
+        per = max(16, int(per))
         return [(a, min(pixels, a + per)) for a in range(0, pixels, per)]
 
     def render(self, on_band=None, cancelled=None) -> RenderOutput:
@@ -112,7 +118,7 @@ class Renderer:
                 raise Cancelled()
             if on_band is not None:
                 on_band(done / max(1, w * h), out)
-        film.finish(self.tracer.shadow_rays)
+        film.finish(self.tracer)
         self.stats.seconds["shade"] = time.perf_counter() - t0
         return out
 

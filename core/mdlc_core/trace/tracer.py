@@ -7,6 +7,7 @@ surfaces with `offset_origins`.
 from __future__ import annotations
 
 import threading
+import time
 
 import numpy as np
 from embreex import mesh_construction, rtcore_scene
@@ -51,7 +52,7 @@ class _EmbreeScene:
             z = np.zeros((1, 3), np.float32)
             self.scene.run(z, z + 1.0, dists=np.zeros(1, np.float32), query="OCCLUDED")
 
-    def intersect(self, o, d, tmax):
+    def intersect(self, o, d, tmax, clock):
         n = len(o)
         prim = np.full(n, MISS, np.int64)
         t = np.full(n, np.inf, np.float64)
@@ -61,7 +62,9 @@ class _EmbreeScene:
             return prim, t, u, v
 
         def run(a, b):
+            t0 = time.perf_counter()
             info = self.scene.run(o[a:b], d[a:b], dists=tmax[a:b], output=1)
+            clock(time.perf_counter() - t0)
             p = info["primID"].astype(np.int64)
             hit = p >= 0
             prim[a:b][hit] = self.tri_ids[p[hit]]
@@ -72,17 +75,22 @@ class _EmbreeScene:
         map_ranges(run, n)
         return prim, t, u, v
 
-    def occluded(self, o, d, tmax):
+    def occluded(self, o, d, tmax, clock):
         n = len(o)
         if self.empty or n == 0:
             return np.zeros(n, bool)
         ranges = split_ranges(n, cores_for_batch(), MIN_RANGE)
         if len(ranges) == 1:  # the common case on a band worker: one call, no copies
-            return self.scene.run(o, d, dists=tmax, query="OCCLUDED") != MISS
+            t0 = time.perf_counter()
+            hit = self.scene.run(o, d, dists=tmax, query="OCCLUDED") != MISS
+            clock(time.perf_counter() - t0)
+            return hit
         out = np.empty(n, bool)
 
         def run(a, b):
+            t0 = time.perf_counter()
             out[a:b] = self.scene.run(o[a:b], d[a:b], dists=tmax[a:b], query="OCCLUDED") != MISS
+            clock(time.perf_counter() - t0)
 
         map_ranges(run, n)
         return out
@@ -109,20 +117,20 @@ class _TimedScenes:
         return [(self.moving[int(t)], order[a:b]) for t, a, b in zip(ts, starts, ends)
                 if int(t) in self.moving]
 
-    def intersect(self, o, d, tmax, time):
-        prim, t, u, v = self.static.intersect(o, d, tmax)
+    def intersect(self, o, d, tmax, time, clock):
+        prim, t, u, v = self.static.intersect(o, d, tmax, clock)
         for scene, idx in self._by_time(time, len(o)):
             limit = np.minimum(tmax[idx], t[idx]).astype(np.float32)
-            p2, t2, u2, v2 = scene.intersect(o[idx], d[idx], limit)
+            p2, t2, u2, v2 = scene.intersect(o[idx], d[idx], limit, clock)
             closer = (p2 >= 0) & (t2 < t[idx])
             k = idx[closer]
             prim[k], t[k], u[k], v[k] = p2[closer], t2[closer], u2[closer], v2[closer]
         return prim, t, u, v
 
-    def occluded(self, o, d, tmax, time):
-        out = self.static.occluded(o, d, tmax)
+    def occluded(self, o, d, tmax, time, clock):
+        out = self.static.occluded(o, d, tmax, clock)
         for scene, idx in self._by_time(time, len(o)):
-            out[idx] |= scene.occluded(o[idx], d[idx], tmax[idx])
+            out[idx] |= scene.occluded(o[idx], d[idx], tmax[idx], clock)
         return out
 
 
@@ -135,7 +143,9 @@ class Tracer:
     scene). When the masks agree, one set of Embree scenes serves both.
     Queries take `time` (N,), the time instant of each ray, which only
     matters when something moves. The ray counters (camera_rays,
-    shadow_rays, light_rays) are safe to update from several threads.
+    shadow_rays, light_rays) and `seconds`, the thread seconds spent inside
+    Embree per kind of ray ("camera", "shadow", "light"), are safe to update
+    from several threads.
     """
 
     def __init__(self, vertices, triangles, camera_mask, shadow_mask, tri_time=None):
@@ -150,11 +160,19 @@ class Tracer:
         self.shadow_rays = 0
         self.camera_rays = 0
         self.light_rays = 0
+        self.seconds = dict(camera=0.0, shadow=0.0, light=0.0)
         self._count_lock = threading.Lock()  # bands trace from several threads
 
     def _count(self, kind: str, n: int) -> None:
         with self._count_lock:
             setattr(self, kind, getattr(self, kind) + n)
+
+    def _clock(self, kind: str):
+        """A callback adding thread seconds inside Embree to seconds[kind]."""
+        def add(seconds: float) -> None:
+            with self._count_lock:
+                self.seconds[kind] += seconds
+        return add
 
     @staticmethod
     def _prepare(o, d, tmax):
@@ -169,15 +187,18 @@ class Tracer:
         """Closest camera-visible hit: (triangle id or -1, t, u, v), where the
         hit point is (1 - u - v) v0 + u v1 + v v2."""
         self._count("camera_rays", len(origins))
-        return self.camera.intersect(*self._prepare(origins, directions, tmax), time)
+        return self.camera.intersect(*self._prepare(origins, directions, tmax), time,
+                                     self._clock("camera"))
 
     def intersect_light(self, origins, directions, tmax, time=None):
         """Closest hit among shadow-casting triangles, for rays traced from
         lights (VPL paths): what blocks light is also what reflects it."""
         self._count("light_rays", len(origins))
-        return self.shadow.intersect(*self._prepare(origins, directions, tmax), time)
+        return self.shadow.intersect(*self._prepare(origins, directions, tmax), time,
+                                     self._clock("light"))
 
     def occluded(self, origins, directions, tmax, time=None):
         """True where a shadow-casting triangle lies within (0, tmax)."""
         self._count("shadow_rays", len(origins))
-        return self.shadow.occluded(*self._prepare(origins, directions, tmax), time)
+        return self.shadow.occluded(*self._prepare(origins, directions, tmax), time,
+                                    self._clock("shadow"))
