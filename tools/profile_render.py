@@ -13,7 +13,8 @@ point lights (10,000) over a floor with boxes at 32x24, 16 eye samples.
 showcase or a .blend: rendered through the add-on (bpy) as tools/render.sh
 does, at the .blend's own settings unless overridden. With --repeat R the
 scene renders R times in this process and the last is reported (the first
-includes loading compiled kernels).
+includes loading compiled kernels). --cold times a first process with an
+empty kernel cache (the compile) and a second one.
 
 Bookkeeping per pair = (light-sum core seconds - core seconds inside
 shadow-ray queries) / cut pairs: what the cut costs beyond its rays.
@@ -58,6 +59,34 @@ def render_blend(args):
     return last_render["stats"]
 
 
+COLD = """
+import sys, time
+t0 = time.perf_counter()
+sys.path[:0] = [{core!r}, {tests!r}]
+import mdlc_core as m
+from scenes import many_lights_scene
+t1 = time.perf_counter()
+for glossy in (False, True):
+    for method in ("MDLC", "LIGHTCUTS", "EXACT"):
+        m.render(many_lights_scene(1000, 8, 6, glossy=glossy),
+                 m.RenderSettings(method=method, eye_samples=2))
+print(f"{{t1 - t0:.2f}} {{time.perf_counter() - t1:.2f}}")
+"""
+
+
+def cold_start() -> None:
+    """A first process with an empty kernel cache, then a second one."""
+    import subprocess
+    code = COLD.format(core=os.path.join(REPO, "core"), tests=os.path.join(REPO, "core", "tests"))
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, MDLC_CACHE_DIR=cache)
+        for name in ("first process (empty cache)", "second process (cached)"):
+            out = subprocess.run([sys.executable, "-c", code], env=env, check=True,
+                                 capture_output=True, text=True).stdout.split()
+            print(f"{name}: import {out[0]} s, six small renders (MDLC, LIGHTCUTS, EXACT; "
+                  f"diffuse and glossy) {out[1]} s")
+
+
 def report(stats) -> None:
     print(stats.summary())
     print("\n| stage | wall s | core s |")
@@ -93,7 +122,11 @@ def main(argv=None):
     ap.add_argument("--samples", type=int)
     ap.add_argument("--method", choices=("MDLC", "LIGHTCUTS", "EXACT"))
     ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--cold", action="store_true",
+                    help="time the compile of the kernels in a fresh process instead")
     args = ap.parse_args(argv)
+    if args.cold:
+        return cold_start()
     stats = render_core(args) if args.scene == "many-lights" else render_blend(args)
     report(stats)
 
