@@ -112,3 +112,9 @@ def test_shadow_ray_count_matches_the_pass(method):
                                                     indirect=VPLSettings(paths=2000, bounces=2)))
     assert out.stats.shadow_rays > 100_000
     assert out.stats.shadow_rays == int(out.shadow_rays.astype(np.float64).sum())
+    # The statistics time the queries per kind of ray (the VPL paths' too)
+    # within the light sum's thread time, and report the process's peak memory.
+    seconds = out.stats.ray_seconds
+    assert 0 < seconds["shadow"] < out.stats.core_seconds["lights_sum"]
+    assert seconds["camera"] > 0 and seconds["light"] > 0
+    assert out.stats.peak_memory > 2 ** 26

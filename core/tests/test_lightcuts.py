@@ -128,7 +128,7 @@ def test_bounds_hold_for_every_pair_of_two_nodes(glossy, cluster):
     checked = 0
     for node in nodes:
         leaves = np.array(sets[node])
-        b = pair_bounds(gt, gather.roots, lt, np.full(groups, node))
+        b = pair_bounds(gt, gather.roots, lt, np.full(groups, lt.new_id[node]))
         j = np.concatenate([np.repeat(m, len(leaves)) for m in members])
         li = np.tile(leaves, len(j) // len(leaves))
         t, _, _ = pair_terms(gp, j, lp, li, points.lobes)

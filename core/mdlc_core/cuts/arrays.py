@@ -19,6 +19,7 @@ from ..lights.points import LightPoints
 from ..bsdf.microfacet import max_k
 from ..sampling import frames
 from ..scene import LUMINANCE
+from ..jit import jit
 from ..trace.tracer import surface_steps
 
 # Light points: one row of `point` per light point (what a pair term reads,
@@ -30,7 +31,7 @@ LightArrays = namedtuple("LightArrays", ["point", "spot_to_local", "intensity"])
 # columns:
 N_CENTRE, N_HALF, N_INTENSITY, N_FALLOFF, N_CLAMP, N_CONE_HALF = 0, 3, 6, 9, 10, 11
 N_EMIT, N_DIAGONAL, N_KIND = 12, 13, 14
-LightNodes = namedtuple("LightNodes", ["node", "cone_frame", "child", "rep"])
+LightNodes = namedtuple("LightNodes", ["node", "cone_frame", "child", "rep", "new_id"])
 GatherPoints = namedtuple("GatherPoints", [
     "position", "normal", "geometric_normal", "wo", "alpha", "time", "steps", "terminator",
     "cutoff"])
@@ -65,25 +66,59 @@ def light_arrays(lights: LightPoints) -> LightArrays:
     return LightArrays(point, _f(lights.spot_to_local), _f(lights.intensity))
 
 
+@jit
+def _preorder(left, right, roots, order, stack):
+    """order[k] = the k-th node of a depth-first walk of every tree (a
+    node, then its left subtree, then its right one); returns the count.
+    stack: scratch of len(left) + 1."""
+    k = 0
+    for r in roots:
+        top = 0
+        stack[0] = r
+        while top >= 0:
+            node = stack[top]
+            top -= 1
+            order[k] = node
+            k += 1
+            if left[node] >= 0:
+                stack[top + 1] = right[node]
+                stack[top + 2] = left[node]
+                top += 2
+    return k
+
+
 def light_nodes(tree: LightTree) -> LightNodes:
-    """node (N, 16) float64 with the N_* columns (box centre and half
-    extents, summed intensity, smallest falloff offset and distance clamp,
-    emission cone half-angle, largest emission factor, box diagonal, kind),
-    cone_frame (N, 3, 3) of the emission cones, child (N, 2) (-1: a leaf),
-    rep (N, R) representative light points per set."""
-    half = 0.5 * (tree.hi - tree.lo)
-    node = np.zeros((len(tree), 16))
-    node[:, N_CENTRE:N_CENTRE + 3] = 0.5 * (tree.lo + tree.hi)
+    """The light tree renumbered depth first (a cut descends from the roots,
+    so a node's children sit next to it in memory): node (N, 16) float64
+    with the N_* columns (box centre and half extents, summed intensity,
+    smallest falloff offset and distance clamp, emission cone half-angle,
+    largest emission factor, box diagonal, kind), cone_frame (N, 3, 3) of
+    the emission cones, child (N, 2) (-1: a leaf), rep (N, R)
+    representative light points per set (light point indices, as in
+    LightPoints), new_id (len(tree),) the new number of each node of the
+    tree (-1 for nodes under no root: lights of zero power, left out)."""
+    order = np.zeros(len(tree), np.int64)
+    n = _preorder(_i(tree.left), _i(tree.right), _i(tree.roots), order,
+                  np.zeros(len(tree) + 1, np.int64))
+    order = order[:n]
+    new_id = np.full(len(tree), -1, np.int64)
+    new_id[order] = np.arange(n)
+    half = 0.5 * (tree.hi - tree.lo)[order]
+    node = np.zeros((n, 16))
+    node[:, N_CENTRE:N_CENTRE + 3] = 0.5 * (tree.lo + tree.hi)[order]
     node[:, N_HALF:N_HALF + 3] = half
-    node[:, N_INTENSITY:N_INTENSITY + 3] = tree.intensity
-    node[:, N_FALLOFF] = tree.falloff_min
-    node[:, N_CLAMP] = tree.clamp_min
-    node[:, N_CONE_HALF] = tree.half
-    node[:, N_EMIT] = tree.emit_max
+    node[:, N_INTENSITY:N_INTENSITY + 3] = tree.intensity[order]
+    node[:, N_FALLOFF] = tree.falloff_min[order]
+    node[:, N_CLAMP] = tree.clamp_min[order]
+    node[:, N_CONE_HALF] = tree.half[order]
+    node[:, N_EMIT] = tree.emit_max[order]
     node[:, N_DIAGONAL] = 2.0 * np.linalg.norm(half, axis=1)
-    node[:, N_KIND] = tree.kind
-    return LightNodes(node, _f(frames(tree.axis)), _i(np.stack([tree.left, tree.right], axis=1)),
-                      _i(tree.rep.T))
+    node[:, N_KIND] = tree.kind[order]
+    left, right = tree.left[order], tree.right[order]
+    child = np.stack([np.where(left >= 0, new_id[left], -1),
+                      np.where(right >= 0, new_id[right], -1)], axis=1)
+    return LightNodes(node, _f(frames(tree.axis[order])), _i(child), _i(tree.rep[:, order].T),
+                      new_id)
 
 
 def gather_points(points: ShadingPoints) -> GatherPoints:

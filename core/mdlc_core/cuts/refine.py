@@ -389,12 +389,12 @@ def shade_lightcuts(points: ShadingPoints, floor: np.ndarray, lights: LightArray
     (results per point), from the trees of light points that exist at the
     point's time instant; floor (P,) as for shade_cuts."""
     return shade_cuts(points, point_trees(points), floor, lights, tree, tracer, settings,
-                      roots_at(light_tree, points.time))
+                      roots_at(light_tree, tree.new_id[light_tree.roots], points.time))
 
 
-def roots_at(tree: LightTree, time: np.ndarray) -> np.ndarray:
-    """(len(time), roots): the light-tree roots that gather points at the
-    time instants `time` see (the always-existing trees and those of their
-    instant), -1 elsewhere."""
+def roots_at(tree: LightTree, roots: np.ndarray, time: np.ndarray) -> np.ndarray:
+    """(len(time), roots): of the light-tree roots (tree.roots, numbered as
+    in `roots`), those that gather points at the time instants `time` see
+    (the always-existing trees and those of their instant), -1 elsewhere."""
     seen = (tree.root_time[None, :] < 0) | (tree.root_time[None, :] == time[:, None])
-    return np.where(seen, tree.roots[None, :], -1)
+    return np.where(seen, roots[None, :], -1)

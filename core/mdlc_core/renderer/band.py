@@ -104,7 +104,7 @@ def _mdlc(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.
     tree, st = p.tree, p.settings
     floor = np.bincount(slot, weights=weight, minlength=n) * st.cut.floor
     t0 = time.perf_counter()
-    always = np.where(tree.root_time < 0, tree.roots, -1)
+    always = np.where(tree.root_time < 0, p.light_nodes.new_id[tree.roots], -1)
     gather = build_gather_trees(points, slot, n, p.normal_scale, st.seed)
     seconds["gather_trees"] = time.perf_counter() - t0
     res = shade_cuts(points, gather, floor, p.light_arrays, p.light_nodes, p.tracer, st.cut,
@@ -121,7 +121,8 @@ def _mdlc(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.
         gather = build_gather_trees(sub, group, len(groups), p.normal_scale, st.seed)
         seconds["gather_trees"] += time.perf_counter() - t1
         at = groups % instants
-        roots = np.where(tree.root_time[None, :] == at[:, None], tree.roots[None, :], -1)
+        roots = np.where(tree.root_time[None, :] == at[:, None],
+                         p.light_nodes.new_id[tree.roots][None, :], -1)
         sub_floor = np.bincount(group, weights=weight[order],
                                 minlength=len(groups)) * st.cut.floor
         res = shade_cuts(sub, gather, sub_floor, p.light_arrays, p.light_nodes, p.tracer,

@@ -75,6 +75,7 @@ class RenderStats:
                 f"{self.pairs_per_pixel:,.0f} pairs, cut {self.cut_per_pixel:.1f} "
                 f"({self.max_cut} max), {self.per_pixel(self.shadow_rays):.1f} shadow rays "
                 f"per pixel; {self.shadow_rays / 1e6:.2f} M shadow rays, {total:.2f} s"
+                + (f", peak memory {self.peak_memory / 2 ** 20:,.0f} MiB" if self.peak_memory else "")
                 + "".join(f"; {n:,} NaN/Inf in {name}" for name, n in self.nonfinite.items()))
 
 
