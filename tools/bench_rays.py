@@ -132,9 +132,9 @@ class Probe:
             blocked = original(tracer, origins, directions, tmax, time_instants)
             t1 = time.perf_counter()
             probe.calls.append((cores, t0, t1, len(origins)))
-            if probe.record:
-                probe.rays.append((np.ascontiguousarray(origins, np.float32),
-                                   np.ascontiguousarray(directions, np.float32),
+            if probe.record:  # copies: the kernels reuse their ray buffers
+                probe.rays.append((np.array(origins, np.float32),
+                                   np.array(directions, np.float32),
                                    np.minimum(tmax, 3.0e38).astype(np.float32),
                                    np.asarray(blocked, bool).copy()))
             return blocked
