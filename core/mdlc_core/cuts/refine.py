@@ -43,7 +43,7 @@ from .pair_terms import pair_term, shadow_ray
 
 PENDING = 64  # shadow rays a group may queue per step
 SPLITS = 128  # most splits of one group per step
-WINDOW_BYTES = 192 << 20
+WINDOW_BYTES = 192 << 20  # most state of one window (regions of max_cut records)
 WINDOW = 64  # groups refined side by side (cache-friendly, yet 4,096 rays a batch)
 IN_HEAP, IN_FLIGHT = 1, 2  # record flags
 
@@ -52,7 +52,7 @@ CutConfig = namedtuple("CutConfig", [
     "gather_sets", "pending", "splits"])
 CutState = namedtuple("CutState", [
     # per group
-    "total", "cut", "rays", "error", "slot_of",
+    "total", "cut", "rays", "error",
     # per window slot
     "group", "pending", "heap_len", "free_len", "fresh",
     # per slot region (slot x cap)
@@ -75,10 +75,13 @@ class CutResult:
 
 
 def new_state(groups: int, window: int, cap: int, lobes: int, roots: int) -> CutState:
+    """Zeroed state for `groups` groups refined `window` at a time, each in
+    a region of `cap` records and heap slots, with room for every shadow
+    ray a step can queue."""
     rays = window * (PENDING + roots + 1)
     return CutState(
         np.zeros((groups, 3)), np.zeros(groups, np.int64), np.zeros(groups, np.int64),
-        np.zeros(groups), np.full(groups, -1, np.int64),
+        np.zeros(groups),
         np.full(window, -1, np.int64), np.zeros(window, np.int64), np.zeros(window, np.int64),
         np.zeros(window, np.int64), np.zeros(window, np.int64),
         np.zeros(window * cap), np.zeros(window * cap, np.int32),
@@ -240,7 +243,6 @@ def _start(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
     """Open group g in window slot s: its initial cut, (gather root, light
     root) per light tree it starts from."""
     st.group[s] = g
-    st.slot_of[g] = s
     st.pending[s] = 0
     st.heap_len[s] = 0
     st.free_len[s] = 0
@@ -294,7 +296,7 @@ def _split(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
 
 
 @inline
-def _finish(gt, st, s, cap):
+def _finish(st, s, cap):
     """Close slot s's group: its error bound is the sum of its heap's bounds."""
     g = st.group[s]
     e = 0.0
@@ -342,7 +344,7 @@ def refine_step(gp, gt, lp, lt, cfg, st, occluded, nprev, cap):
         if st.pending[s] == 0 and splits < cfg.splits:
             if (st.heap_len[s] == 0 or st.cut[g] >= cfg.max_cut
                     or st.heap_bound[s * cap] <= _threshold(cfg, st, g)):
-                _finish(gt, st, s, cap)
+                _finish(st, s, cap)
     return nray
 
 
