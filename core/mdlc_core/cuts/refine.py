@@ -290,8 +290,8 @@ def _split(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
     nray = _evaluate(gp, gt, lp, lt, cfg, st, s, g, na, nb, other, nray)
     _add_contribution(st.total, g, gt, na, lt, nb, st.rec_u[other], 1.0)
     st.cut[g] += 1
-    _place(gt, lt, st, s, cap, rec)
-    _place(gt, lt, st, s, cap, other)
+    for r in range(2):  # one loop, not two inlined copies of the bound (compile time)
+        _place(gt, lt, st, s, cap, rec if r == 0 else other)
     return nray
 
 
