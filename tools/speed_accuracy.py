@@ -1,19 +1,22 @@
 """Speed against accuracy: MDLC (error ratio and VPL sweeps) and Cycles
-(sample sweep) against a converged Cycles reference, on two scenes:
+(sample sweep) against a converged Cycles reference, on four scenes:
 
   many lights   a floor, boxes and monkeys under 2,000 coloured point lights
   environment   the default cube, a monkey and a floor lit by forest.exr
+  interior      a closed room lit by the sun through one window (indirect
+                light dominates), 4 bounces
+  Cornell box   McGuire's CornellBox-Original.obj (../shared/scenes), 4 bounces
 
-Both engines render diffuse Principled materials with 2 diffuse bounces and
-no caustics (what MDLC's VPLs carry); Cycles on the CPU, no denoising or
-adaptive sampling. Error: mean absolute relative error over pixels above
+Both engines render diffuse Principled materials with the scene's diffuse
+bounces (2 for the first two) and no caustics (what MDLC's VPLs carry);
+Cycles on the CPU, no denoising or adaptive sampling. Error: mean absolute relative error over pixels above
 1% of the mean (blender_tests/harness.relative_error). Time: wall seconds
 of bpy.ops.render.render, export included, all in this run on this machine.
 
 Writes docs/speed_accuracy.md (tables) and docs/images/speed_accuracy_*.png
 (error against time, log-log).
 
-    tools/speed_accuracy.sh [--quick]
+    tools/speed_accuracy.sh [--quick] [--size W H] [--scenes N ...]
 """
 import argparse
 import os
@@ -29,7 +32,6 @@ import bpy  # noqa: E402
 import harness  # noqa: E402
 import provenance  # noqa: E402
 
-BOUNCES = 2
 
 
 def many_lights(res, count=2000, seed=3):
@@ -64,16 +66,77 @@ def environment(res):
     return scene
 
 
+def _box(name, lo, hi, material):
+    """An axis-aligned box from corner lo to corner hi (metres)."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    bpy.ops.mesh.primitive_cube_add(size=1.0, location=tuple(0.5 * (lo + hi)))
+    ob = bpy.context.object
+    ob.name = name
+    ob.scale = tuple(hi - lo)
+    ob.data.materials.append(material)
+    return ob
+
+
+def interior(res):
+    """A 6 x 4 x 3 m room of 0.2 m walls, closed but for a 1.6 x 1.2 m window
+    in the +Y wall, the sun (strength 10) shining in through it onto the floor;
+    a table and a cupboard; the camera inside, looking at the lit patch and
+    the far corner."""
+    scene = harness.factory_scene(res)
+    bpy.data.objects.remove(bpy.data.objects["Cube"])
+    bpy.data.objects.remove(bpy.data.objects["Light"])
+    wall = harness.diffuse_material("Wall", (0.7, 0.7, 0.68))
+    floor = harness.diffuse_material("Floor", (0.5, 0.4, 0.3))
+    wood = harness.diffuse_material("Wood", (0.45, 0.3, 0.2))
+    t = 0.2
+    _box("Floor", (-3 - t, -2 - t, -t), (3 + t, 2 + t, 0), floor)
+    _box("Ceiling", (-3 - t, -2 - t, 3), (3 + t, 2 + t, 3 + t), wall)
+    _box("WallW", (-3 - t, -2, 0), (-3, 2, 3), wall)
+    _box("WallE", (3, -2, 0), (3 + t, 2, 3), wall)
+    _box("WallS", (-3, -2 - t, 0), (3, -2, 3), wall)
+    # The window wall (+Y): four pieces around a 1.6 x 1.2 m opening.
+    _box("WallN_left", (-3, 2, 0), (-0.8, 2 + t, 3), wall)
+    _box("WallN_right", (0.8, 2, 0), (3, 2 + t, 3), wall)
+    _box("WallN_below", (-0.8, 2, 0), (0.8, 2 + t, 1.0), wall)
+    _box("WallN_above", (-0.8, 2, 2.2), (0.8, 2 + t, 3), wall)
+    _box("Table", (-2.4, -1.2, 0), (-1.2, -0.2, 0.75), wood)
+    _box("Cupboard", (1.8, -1.9, 0), (2.9, -1.3, 1.8), wood)
+    sun = bpy.data.lights.new("Sun", "SUN")
+    sun.energy = 10.0
+    sun.angle = np.radians(0.5)
+    ob = bpy.data.objects.new("Sun", sun)
+    scene.collection.objects.link(ob)
+    ob.rotation_euler = (np.radians(-50), 0.0, np.radians(10))  # light along -Y and down
+    cam = scene.camera
+    cam.location = (-2.6, -1.7, 1.6)
+    cam.rotation_euler = (np.radians(72), 0.0, np.radians(-40))
+    cam.data.lens = 16.0
+    harness.replace_with_principled()
+    harness.diffuse_materials()
+    return scene
+
+
+def cornell(res):
+    return harness.open_cornell_obj(res)
+
+
+# (name, builder, diffuse bounces)
+SCENES = [("many lights (2,000 point lights)", many_lights, 2),
+          ("environment (forest.exr)", environment, 2),
+          ("interior (sun through a window)", interior, 4),
+          ("Cornell box (OBJ)", cornell, 4)]
+
+
 def timed(fn):
     t0 = time.perf_counter()
     out = fn()
     return out, time.perf_counter() - t0
 
 
-def sweep(name, build, res, quick):
+def sweep(name, build, res, quick, bounces):
     scene = build(res)
     ref_spp = 256 if quick else 4096
-    ref, t_ref = timed(lambda: harness.render_cycles(scene, ref_spp, seed=7, bounces=BOUNCES))
+    ref, t_ref = timed(lambda: harness.render_cycles(scene, ref_spp, seed=7, bounces=bounces))
     ref = ref["Combined"]
     rows = []
 
@@ -82,9 +145,9 @@ def sweep(name, build, res, quick):
                      harness.relative_error(img["Combined"], ref, edge_contrast=3.0)))
 
     for spp in ((4, 16, 64) if quick else (4, 16, 64, 256, 1024)):
-        img, t = timed(lambda: harness.render_cycles(scene, spp, seed=0, bounces=BOUNCES))
+        img, t = timed(lambda: harness.render_cycles(scene, spp, seed=0, bounces=bounces))
         row("Cycles", f"{spp} spp", img, t)
-    mdlc = dict(indirect_bounces=BOUNCES, method="MDLC")
+    mdlc = dict(indirect_bounces=bounces, method="MDLC")
     for ratio in ((0.1, 0.02) if quick else (0.1, 0.05, 0.02, 0.01)):
         img, t = timed(lambda: harness.render_mdlc(scene, error_ratio=ratio, eye_samples=16,
                                                    indirect_paths=10000, **mdlc))
@@ -97,7 +160,7 @@ def sweep(name, build, res, quick):
         img, t = timed(lambda: harness.render_mdlc(scene, error_ratio=0.02, eye_samples=spp,
                                                    indirect_paths=10000, **mdlc))
         row("MDLC eye samples", f"{spp} spp (ratio 0.02, 10000 paths)", img, t)
-    return dict(name=name, rows=rows, ref=(ref_spp, t_ref))
+    return dict(name=name, rows=rows, ref=(ref_spp, t_ref), bounces=bounces)
 
 
 def plot(result, path):
@@ -130,27 +193,30 @@ def plot(result, path):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="lower resolution and fewer points")
+    ap.add_argument("--size", type=int, nargs=2, help="pixels (default 320 180, quick 48 27)")
+    ap.add_argument("--scenes", type=int, nargs="+", default=list(range(len(SCENES))),
+                    help="which scenes, by index (default all)")
     args = ap.parse_args(argv)
-    res = (48, 27) if args.quick else (96, 54)
-    results = [sweep("many lights (2,000 point lights)", many_lights, res, args.quick),
-               sweep("environment (forest.exr)", environment, res, args.quick)]
+    res = tuple(args.size or ((48, 27) if args.quick else (320, 180)))
+    results = [sweep(*SCENES[i][:2], res, args.quick, SCENES[i][2]) for i in args.scenes]
     images = os.path.join(REPO, "docs", "images")
     os.makedirs(images, exist_ok=True)
     lines = ["# Speed against accuracy", "",
              f"Written by `tools/speed_accuracy.sh{' --quick' if args.quick else ''}` at commit "
              f"{provenance.commit()} on "
              f"{time.strftime('%Y-%m-%d', time.gmtime())}, {os.cpu_count()} cores, "
-             f"{res[0]}x{res[1]} pixels. Both engines: diffuse materials, {BOUNCES} diffuse "
-             "bounces, no caustics. Error: mean absolute relative error against Cycles at the "
+             f"{res[0]}x{res[1]} pixels. Both engines: diffuse materials, the scene's "
+             "diffuse bounces, no caustics. Error: mean absolute relative error against Cycles at the "
              "reference sample count (another seed), over every pixel and away from edges "
              "(pixels whose 3x3 neighbourhood spans less than 3x: silhouettes and lamp "
              "outlines need many pixel samples in either engine); time: wall seconds of the "
              "whole render, export included.", ""]
-    for i, r in enumerate(results):
+    for i, r in zip(args.scenes, results):
         png = f"speed_accuracy_{i}.png"
         plot(r, os.path.join(images, png))
         lines += [f"## {r['name']}", "",
-                  f"Reference: Cycles {r['ref'][0]} spp, {r['ref'][1]:.1f} s.", "",
+                  f"Reference: Cycles {r['ref'][0]} spp, {r['ref'][1]:.1f} s; "
+                  f"{r['bounces']} diffuse bounces.", "",
                   f"![error against time](images/{png})", "",
                   "| engine | setting | time s | error | away from edges |", "|---|---|---|---|---|"]
         lines += [f"| {s} | {label} | {t:.2f} | {100 * e:.2f}% | {100 * inner:.2f}% |"
