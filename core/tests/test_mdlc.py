@@ -190,11 +190,10 @@ def test_motion_blur_is_the_mean_over_instants():
 @pytest.mark.parametrize("method, size", [("MDLC", (64, 48)), ("MDLC", (320, 180)),
                                           ("EXACT", (64, 48))])
 def test_bands_cover_the_image_and_keep_every_core_busy(method, size):
-    """Bands are contiguous runs covering every pixel once, at least
-    BANDS_PER_CORE per core, at most max_band_pixels; the exact sum's bands
-    also keep to the pair budget."""
+    """Bands are contiguous runs covering every pixel once, at least 8 per
+    core, at most max_band_pixels; the exact sum's bands also keep to the
+    pair budget."""
     from mdlc_core import parallel
-    from mdlc_core.renderer.schedule import BANDS_PER_CORE
     settings = m.RenderSettings(method=method, eye_samples=16, exact_below=0)
     r = m.Renderer(many_lights_scene(1000, *size), settings)
     pixels = size[0] * size[1]
@@ -202,7 +201,7 @@ def test_bands_cover_the_image_and_keep_every_core_busy(method, size):
     assert bands[0][0] == 0 and bands[-1][1] == pixels
     assert all(a1 == b0 for (_, a1), (b0, _) in zip(bands[:-1], bands[1:]))
     width = np.array([b - a for a, b in bands])
-    assert len(bands) >= BANDS_PER_CORE * parallel.THREADS
+    assert len(bands) >= 8 * parallel.THREADS
     assert width.max() <= settings.max_band_pixels
     if method == "EXACT":
         assert width.max() * 16 * len(r.lights) <= settings.pairs_per_band
