@@ -199,10 +199,11 @@ def main(argv=None):
     args = ap.parse_args(argv)
     res = tuple(args.size or ((48, 27) if args.quick else (320, 180)))
     results = [sweep(*SCENES[i][:2], res, args.quick, SCENES[i][2]) for i in args.scenes]
+    command_args = "".join(f" {a}" for a in (argv if argv is not None else sys.argv[1:]))
     images = os.path.join(REPO, "docs", "images")
     os.makedirs(images, exist_ok=True)
     lines = ["# Speed against accuracy", "",
-             f"Written by `tools/speed_accuracy.sh{' --quick' if args.quick else ''}` at commit "
+             f"Written by `tools/speed_accuracy.sh{command_args}` at commit "
              f"{provenance.commit()} on "
              f"{time.strftime('%Y-%m-%d', time.gmtime())}, {os.cpu_count()} cores, "
              f"{res[0]}x{res[1]} pixels. Both engines: diffuse materials, the scene's "
