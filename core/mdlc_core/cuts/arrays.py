@@ -41,8 +41,8 @@ GatherNodes = namedtuple("GatherNodes", [
     "rep", "left", "right", "roots", "rep_set"])
 
 
-def _f(x, shape=None):
-    return np.ascontiguousarray(x if shape is None else np.broadcast_to(x, shape), np.float64)
+def _f(x):
+    return np.ascontiguousarray(x, np.float64)
 
 
 def _i(x):

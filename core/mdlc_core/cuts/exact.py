@@ -8,9 +8,8 @@ import numpy as np
 
 from ..gather.points import ShadingPoints
 from ..jit import jit
-from ..lights.points import LightPoints
 from ..trace.tracer import Tracer
-from .arrays import L_TIME, gather_points, light_arrays
+from .arrays import L_TIME, LightArrays, gather_points
 from .pair_terms import pair_term, shadow_ray
 
 PAIRS_PER_BLOCK = 1 << 18
@@ -66,17 +65,18 @@ def _block_sum(coefficient, intensity, a, b, u, occluded, pair, n, out, rays):
                         out[j, c] += coefficient[j, lobe, c] * intensity[i, c] * u[k, lobe]
 
 
-def shade_exact(points: ShadingPoints, lights: LightPoints,
+def shade_exact(points: ShadingPoints, lp: LightArrays,
                 tracer: Tracer) -> tuple[np.ndarray, np.ndarray]:
-    """Radiance (P, 3) reaching the eye from the gather points, and the
-    shadow rays traced for each (P,), in blocks of about PAIRS_PER_BLOCK
-    pairs (one Embree batch each)."""
-    n, m = len(points), len(lights)
+    """Radiance (P, 3) reaching the eye from the gather points through every
+    light point of lp (cuts/arrays.light_arrays), and the shadow rays traced
+    for each (P,), in blocks of about PAIRS_PER_BLOCK pairs (one Embree
+    batch each)."""
+    n, m = len(points), len(lp.point)
     out = np.zeros((n, 3))
     rays = np.zeros(n, np.int64)
     if n == 0 or m == 0:
         return out, rays
-    gp, lp = gather_points(points), light_arrays(lights)
+    gp = gather_points(points)
     coefficient = np.ascontiguousarray(points.coefficient, np.float64)
     block = max(1, PAIRS_PER_BLOCK // m)
     size = block * m

@@ -24,33 +24,19 @@ surfaces onto others (caustics) is not carried.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from ..bsdf.materials import MaterialTable
 from ..cuts.pair_terms import spot_attenuation, spread_attenuation
 from ..sampling import cone_directions, cosine_hemisphere, rng, to_frames
 from ..scene import LUMINANCE
+from ..settings import VPLSettings
 from ..trace.geometry import Geometry
 from ..trace.surface import surface_hits
 from ..trace.tracer import Tracer, offset_origins, surface_steps
 from .points import DIRECTIONAL, NO_SPOT, OMNI, ORIENTED, LightPoints, make_points
 
 VPL_SOURCE = -3  # LightPoints.source of virtual point lights
-
-
-@dataclass
-class VPLSettings:
-    """paths: light paths traced (0 = no indirect light); bounces: most
-    surface hits per path (Cycles' diffuse bounces); clamp: the smallest
-    distance a VPL lights at, as a fraction of the scene's half-diagonal
-    (a small set on a 30 m ground plane, lit by forest.exr with 2 bounces,
-    renders 1.5% darker than Cycles at 0.01 and 3.5% at 0.05)."""
-    paths: int = 0
-    bounces: int = 4
-    clamp: float = 0.01
-    seed: int = 0
 
 
 def _spot_cones(lights: LightPoints):

@@ -76,7 +76,7 @@ def _light_sum(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight
         return dict(rgb=np.zeros((n, 3)), cut=zero, bound=zero, rays=zero, max_cut=0,
                     seconds=seconds)
     if method == "EXACT":
-        radiance, rays = shade_exact(points, p.lights, p.tracer)
+        radiance, rays = shade_exact(points, p.light_arrays, p.tracer)
         rgb, rays = sum_by(slot, radiance, n), sum_by(slot, rays.astype(np.float64), n)
         cut = sum_by(slot, np.full(len(points), float(len(p.lights))), n)
         bound, max_cut = np.zeros(n), len(p.lights)
