@@ -31,6 +31,15 @@ def ensure_addon():
         _registered = True
 
 
+def addon_defaults() -> dict:
+    """The defaults declared on scene.mdlc's properties (what a new scene
+    gets), by property name."""
+    ensure_addon()
+    props = bpy.types.Scene.bl_rna.properties["mdlc"].fixed_type.properties
+    return {p.identifier: p.default for p in props
+            if p.identifier != "rna_type" and not getattr(p, "is_array", False)}
+
+
 def factory_scene(resolution=(96, 54)):
     """Factory startup scene, world black, at a test resolution."""
     ensure_addon()

@@ -7,7 +7,8 @@
                 light dominates), 4 bounces
   Cornell box   McGuire's CornellBox-Original.obj (../shared/scenes), 4 bounces
 
-Both engines render diffuse Principled materials with the scene's diffuse
+MDLC's series vary one setting of the add-on's defaults each (the
+others stay at the defaults). Both engines render diffuse Principled materials with the scene's diffuse
 bounces (2 for the first two) and no caustics (what MDLC's VPLs carry);
 Cycles on the CPU, no denoising or adaptive sampling. Error: mean absolute relative error over pixels above
 1% of the mean (blender_tests/harness.relative_error). Time: wall seconds
@@ -147,19 +148,19 @@ def sweep(name, build, res, quick, bounces):
     for spp in ((4, 16, 64) if quick else (4, 16, 64, 256, 1024)):
         img, t = timed(lambda: harness.render_cycles(scene, spp, seed=0, bounces=bounces))
         row("Cycles", f"{spp} spp", img, t)
-    mdlc = dict(indirect_bounces=bounces, method="MDLC")
-    for ratio in ((0.1, 0.02) if quick else (0.1, 0.05, 0.02, 0.01)):
-        img, t = timed(lambda: harness.render_mdlc(scene, error_ratio=ratio, eye_samples=16,
-                                                   indirect_paths=10000, **mdlc))
-        row("MDLC error ratio", f"{ratio} (16 spp, 10000 paths)", img, t)
-    for paths in ((1000, 4000) if quick else (2000, 10000, 40000)):
-        img, t = timed(lambda: harness.render_mdlc(scene, error_ratio=0.02, eye_samples=16,
-                                                   indirect_paths=paths, **mdlc))
-        row("MDLC VPL paths", f"{paths} (16 spp, ratio 0.02)", img, t)
-    for spp in ((4, 16) if quick else (4, 16, 64)):
-        img, t = timed(lambda: harness.render_mdlc(scene, error_ratio=0.02, eye_samples=spp,
-                                                   indirect_paths=10000, **mdlc))
-        row("MDLC eye samples", f"{spp} spp (ratio 0.02, 10000 paths)", img, t)
+    defaults = harness.addon_defaults()
+    paths, eye, ratio = (defaults[k] for k in ("indirect_paths", "eye_samples", "error_ratio"))
+
+    def mdlc(**changed):
+        settings = dict(defaults, indirect_bounces=bounces, method="MDLC", **changed)
+        return timed(lambda: harness.render_mdlc(scene, **settings))
+
+    for r in ((0.1, 0.02) if quick else (0.1, 0.05, 0.02, 0.01)):
+        row("MDLC error ratio", f"{r:g} ({eye} spp, {paths} paths)", *mdlc(error_ratio=r))
+    for p in ((1000, 4000) if quick else (10000, 40000, 100000, 200000)):
+        row("MDLC VPL paths", f"{p} ({eye} spp, ratio {ratio:g})", *mdlc(indirect_paths=p))
+    for e in ((4, 16) if quick else (4, 16, 64)):
+        row("MDLC eye samples", f"{e} spp (ratio {ratio:g}, {paths} paths)", *mdlc(eye_samples=e))
     return dict(name=name, rows=rows, ref=(ref_spp, t_ref), bounces=bounces)
 
 
