@@ -43,14 +43,14 @@ class MDLCSceneSettings(bpy.types.PropertyGroup):
         description="Directions the brightest sun with an angle is split into; dimmer "
                     "ones get a share in proportion to their strength")
     emission_samples: IntProperty(
-        name="Emission Points", default=1024, min=0, soft_max=16384,
+        name="Emission Points", default=4096, min=0, soft_max=65536,
         description="Light points shared by all emissive surfaces, in proportion to power")
     world_samples: IntProperty(
         name="World Directions", default=1024, min=1, soft_max=16384,
         description="Directional light points the world becomes, placed by brightness "
                     "for an environment map")
     indirect_paths: IntProperty(
-        name="Indirect Paths", default=10000, min=0, soft_max=100000,
+        name="Indirect Paths", default=100000, min=0, soft_max=1000000,
         description="Light paths traced from the lights; every surface they hit becomes a "
                     "virtual point light carrying indirect light (0: direct light only)")
     indirect_bounces: IntProperty(

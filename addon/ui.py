@@ -76,7 +76,7 @@ def missing_panels(names) -> list:
 #: error ratio, fewer eye samples, light points and paths); Final sets the
 #: same settings back to their defaults.
 PREVIEW = dict(error_ratio=0.05, eye_samples=4, area_light_samples=16, sphere_light_samples=8,
-               sun_samples=8, emission_samples=256, world_samples=256, indirect_paths=2000)
+               sun_samples=8, emission_samples=256, world_samples=256, indirect_paths=10000)
 
 
 class MDLC_OT_sampling_preset(bpy.types.Operator):
