@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Regenerate every measured document and chart of docs/ in one run:
 # docs/benchmarks.md and docs/mdlc.md (tools/benchmarks.sh), docs/speed_accuracy.md
-# (tools/speed_accuracy.sh), docs/validation.md (tools/validate_cycles.py), with
-# their images. Each header names the commit it was measured at.   tools/docs.sh
+# (tools/speed_accuracy.sh), docs/defaults.md (tools/defaults_sweep.sh),
+# docs/validation.md (tools/validate_cycles.py), with their images. Each header
+# names the commit it was measured at.   tools/docs.sh
 set -e
 HERE="$(dirname "${BASH_SOURCE[0]}")"
 "$HERE/benchmarks.sh"
 "$HERE/speed_accuracy.sh"
+"$HERE/defaults_sweep.sh"
 source "$HERE/env.sh"
 python "$HERE/validate_cycles.py"
