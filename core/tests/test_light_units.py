@@ -182,3 +182,29 @@ def test_point_counts_follow_power():
     for i, light in enumerate((bright, dim)):
         total = points.intensity[points.source == i].sum(axis=0)
         assert np.allclose(total * np.pi, light.power)  # L A = P / pi, summed over points
+
+
+def test_many_point_lights_discretised_together_as_one_by_one():
+    """Static radius-0 point and spot lights are discretised in one batch:
+    the same points, in the lights' order, as each light on its own
+    (mixed with lights that keep their own path)."""
+    from mdlc_core.lights.points import LightPoints
+    from mdlc_core.lights.scene_lights import discretise_light, light_shares
+    rng = np.random.default_rng(4)
+    lights = []
+    for i in range(60):
+        mat = np.eye(4)
+        mat[:3, :3] = np.linalg.qr(rng.normal(size=(3, 3)))[0] * rng.uniform(0.5, 2.0)
+        mat[:3, 3] = rng.normal(size=3)
+        kind = ("POINT", "SPOT", "SPOT", "AREA")[i % 4]
+        lights.append(m.Light(f"l{i}", kind, rng.uniform(0, 1, 3), float(rng.uniform(1, 50)),
+                              mat, radius=0.3 if i % 7 == 0 else 0.0,
+                              spot_blend=float(rng.choice([0.0, 0.4])),
+                              normalize=bool(i % 3)))
+    sampling = LightSampling(area=8, sphere=4)
+    got = discretise_lights(lights, sampling)
+    share = light_shares(lights)
+    want = LightPoints.concatenate([discretise_light(l, i, sampling, share[i])
+                                    for i, l in enumerate(lights)])
+    for name in LightPoints.__dataclass_fields__:
+        assert np.array_equal(getattr(got, name), getattr(want, name)), name

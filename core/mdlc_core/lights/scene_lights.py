@@ -14,7 +14,7 @@ from ..sampling import (concentric_disk, projected_disk_ball, stable_seed, strat
                         to_frames, uniform_cone)
 from ..scene import LUMINANCE, Light, at_instants
 from ..settings import LightSampling
-from .points import DIRECTIONAL, OMNI, ORIENTED, LightPoints, make_points
+from .points import DIRECTIONAL, NO_SPOT, OMNI, ORIENTED, LightPoints, make_points
 
 
 def _axis(m: np.ndarray, c: int) -> np.ndarray:
@@ -124,10 +124,13 @@ def light_shares(lights: list[Light]) -> np.ndarray:
     the user's per-light point count it gets, so that dim lights, whose
     errors matter less, take fewer points and no light takes more than the
     brightest."""
-    lum = np.array([max(0.0, float(np.dot(l.color, LUMINANCE) * l.power)
-                        * (emitter_area(l) if not l.normalize else 1.0)) for l in lights])
+    n = len(lights)
+    color = np.array([l.color for l in lights], np.float64).reshape(n, 3)
+    power = np.array([l.power for l in lights], np.float64)
+    area = np.array([1.0 if l.normalize else emitter_area(l) for l in lights])
+    lum = np.maximum(0.0, (color @ LUMINANCE) * power * area)
     group = np.array([{"SPOT": "POINT"}.get(l.kind, l.kind) for l in lights])
-    share = np.ones(len(lights))
+    share = np.ones(n)
     for kind in set(group):
         sel = group == kind
         top = lum[sel].max()
@@ -136,14 +139,56 @@ def light_shares(lights: list[Light]) -> np.ndarray:
     return share
 
 
+def _is_point(light: Light) -> bool:
+    """A static point or spot light without a radius: one OMNI point."""
+    return light.kind in ("POINT", "SPOT") and light.radius <= 0.0 and light.motion is None
+
+
+def _point_lights(lights: list[Light], index: np.ndarray) -> LightPoints:
+    """discretise_light of many static radius-0 point and spot lights at
+    once (lights[k] has index index[k]): one OMNI point each, intensity
+    colour x power / (4 pi) (x 4 m^2 when not normalised, Cycles' area of a
+    point light)."""
+    n = len(lights)
+    m = np.array([l.matrix for l in lights], np.float64).reshape(n, 4, 4)
+    color = np.array([l.color for l in lights], np.float64).reshape(n, 3)
+    power = np.array([l.power for l in lights], np.float64)
+    scale = np.where([l.normalize for l in lights], 1.0, 4.0)
+    spot = np.array([l.kind == "SPOT" for l in lights], bool)
+    size = np.array([l.spot_size for l in lights], np.float64)
+    blend = np.array([l.spot_blend for l in lights], np.float64)
+    cos_half = np.cos(size * 0.5)
+    denom = (1.0 - cos_half) * blend
+    smooth = np.full(n, np.inf)
+    np.divide(1.0, denom, out=smooth, where=denom > 0)
+    to_local = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
+    if spot.any():
+        to_local[spot] = np.linalg.inv(m[spot, :3, :3])
+    points = make_points(OMNI, m[:, :3, 3], np.zeros(3),
+                         color * power[:, None] * scale[:, None] / (4.0 * np.pi), 0)
+    points.spot_cos_half = np.where(spot, cos_half, NO_SPOT)
+    points.spot_smooth = np.where(spot, smooth, 0.0)
+    points.spot_to_local = to_local
+    points.source = np.asarray(index, np.int64)
+    return points
+
+
 def discretise_lights(lights: list[Light], sampling: LightSampling) -> LightPoints:
-    """Every light's points; a moving light's once per time instant, at its
-    transform then and with that time."""
+    """Every light's points, in the order of the lights; a moving light's
+    once per time instant, at its transform then and with that time. Static
+    point and spot lights without a radius (one point each, the bulk of
+    scenes with many lights) are discretised together."""
     share = light_shares(lights)
+    simple = np.array([_is_point(l) for l in lights], bool)
     parts = []
-    for i, light in enumerate(lights):
-        for t, placed in at_instants(light):
-            points = discretise_light(placed, i, sampling, share[i])
+    if simple.any():
+        index = np.flatnonzero(simple)
+        parts.append(_point_lights([lights[i] for i in index], index))
+    for i in np.flatnonzero(~simple):
+        for t, placed in at_instants(lights[i]):
+            points = discretise_light(placed, int(i), sampling, share[i])
             points.time[:] = t
             parts.append(points)
-    return LightPoints.concatenate(parts)
+    points = LightPoints.concatenate(parts)
+    order = np.argsort(points.source, kind="stable")
+    return LightPoints(*(getattr(points, f)[order] for f in LightPoints.__dataclass_fields__))
