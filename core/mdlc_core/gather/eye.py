@@ -99,13 +99,29 @@ def lens_samples(px: np.ndarray, py: np.ndarray, spp: int, seed: int) -> np.ndar
     return _unpaired_pattern(px, py, spp, seed, 1, seed + 17).reshape(-1, 2)
 
 
+def _pixel_permutations(px: np.ndarray, py: np.ndarray, spp: int, salt: int) -> np.ndarray:
+    """(n, spp) a random permutation of range(spp) per pixel, from a hash of
+    the pixel, the sample and salt (the same in every band and process)."""
+    k = np.arange(spp, dtype=np.uint64)[None, :]
+    h = ((px.astype(np.uint64)[:, None] * np.uint64(0x9E3779B97F4A7C15))
+         ^ (py.astype(np.uint64)[:, None] * np.uint64(0xC2B2AE3D27D4EB4F))
+         ^ (k * np.uint64(0x165667B19E3779F9)) ^ np.uint64(salt & 0xFFFFFFFF))
+    for shift, mult in ((30, 0xBF58476D1CE4E5B9), (27, 0x94D049BB133111EB)):  # splitmix64
+        h = (h ^ (h >> np.uint64(shift))) * np.uint64(mult)
+    h ^= h >> np.uint64(31)
+    return np.argsort(h, axis=1, kind="stable")
+
+
 def time_samples(px: np.ndarray, py: np.ndarray, spp: int, instants: int,
                  seed: int) -> np.ndarray:
     """Time instants (n spp,) in [0, instants) for the samples of
     pixel_sample_positions: stratified per pixel (each instant equally often
-    when spp is a multiple), in an order not paired with the other strata."""
-    u = _unpaired_pattern(px, py, spp, seed, 2, seed + 29)[..., 0]
-    strata = (np.arange(spp)[None, :] + u) / spp  # one stratum of [0, 1) per sample
+    when spp is a multiple), the strata in a random order per pixel. (One
+    order for every pixel pairs each instant with the same sub-pixel
+    positions everywhere: a moving edge then shows a pattern repeating
+    from pixel to pixel.)"""
+    u = _shifted_pattern(px, py, spp, seed, 2)[..., 0]
+    strata = (_pixel_permutations(px, py, spp, seed + 29) + u) / spp
     return np.minimum((strata * instants).astype(np.int32), instants - 1).reshape(-1)
 
 
