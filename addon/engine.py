@@ -52,7 +52,7 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
         t0 = time.perf_counter()
         timings = {}
         try:
-            core_scene, region, report = export_scene(depsgraph, timings)
+            core_scene, region, report = export_scene(depsgraph, timings, engine=self)
             for w in report.warnings:
                 self.report({"WARNING"}, w)
             last_render["warnings"] = list(report.warnings)

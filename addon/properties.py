@@ -61,6 +61,10 @@ class MDLCSceneSettings(bpy.types.PropertyGroup):
         description="Distance under which a virtual point light stops brightening, as a "
                     "fraction of the scene's half-diagonal: larger removes bright blotches "
                     "near corners and darkens them slightly")
+    motion_instants: IntProperty(
+        name="Motion Instants", default=8, min=2, max=64,
+        description="Instants the shutter is split into when motion blur is on (placed "
+                    "by the shutter curve); eye samples are spread over them")
     seed: IntProperty(name="Seed", default=0, min=0,
                       description="Seed of the sample patterns")
 

@@ -16,6 +16,8 @@ SHARED_PANELS = (
     "CYCLES_WORLD_PT_surface",
     "DATA_PT_camera_dof", "DATA_PT_camera_dof_aperture",
     "CYCLES_OBJECT_PT_visibility", "CYCLES_OBJECT_PT_visibility_ray_visibility",
+    "CYCLES_RENDER_PT_motion_blur", "CYCLES_RENDER_PT_motion_blur_curve",
+    "CYCLES_OBJECT_PT_motion_blur",
     ("OBJECT_PT_shadow_terminator", "CYCLES_OBJECT_PT_shading_shadow_terminator"),  # 5.0, 4.3
 )
 SHARED_NAMES = {n for entry in SHARED_PANELS
@@ -37,6 +39,11 @@ _MDLC_POLLS = {
     "CYCLES_OBJECT_PT_visibility": lambda c: c.object,
     "CYCLES_OBJECT_PT_visibility_ray_visibility": lambda c: c.object,
     "CYCLES_OBJECT_PT_shading_shadow_terminator": _mesh_object,
+    "CYCLES_RENDER_PT_motion_blur": lambda c: True,
+    "CYCLES_RENDER_PT_motion_blur_curve": lambda c: True,
+    "CYCLES_OBJECT_PT_motion_blur": lambda c: c.object is not None and (
+        _mesh_object(c) or c.object.type == "CAMERA"
+        or (c.object.instance_type == "COLLECTION" and c.object.instance_collection)),
 }
 
 
@@ -121,6 +128,9 @@ class MDLC_PT_sampling(_MDLCPanel, bpy.types.Panel):
         layout.use_property_split = True
         layout.prop(s, "method")
         layout.prop(s, "eye_samples")
+        row = layout.row()
+        row.active = context.scene.render.use_motion_blur
+        row.prop(s, "motion_instants")
         layout.prop(s, "seed")
 
 

@@ -131,7 +131,6 @@ def test_unrendered_features_are_reported(scene):
     from addon.engine import last_render
     scene.camera.data.type = "ORTHO"
     scene.camera.data.dof.use_dof = True
-    scene.render.use_motion_blur = True
     mat = bpy.data.objects["Cube"].active_material
     nodes = mat.node_tree.nodes
     vol = nodes.new("ShaderNodeVolumePrincipled")
@@ -140,7 +139,7 @@ def test_unrendered_features_are_reported(scene):
     bpy.data.objects["Cube"].shadow_terminator_shading_offset = 0.2
     harness.render_mdlc(scene, eye_samples=1)
     said = " ".join(last_render["warnings"])
-    assert "depth of field of orthographic" in said and "Motion blur" in said
+    assert "depth of field of orthographic" in said
     assert "volumes" in said
     assert "Shading Offset is not rendered by MDLC (objects Cube)" in said
 

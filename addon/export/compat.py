@@ -38,3 +38,21 @@ def shadow_terminator(ob) -> tuple[float, float]:
     cycles = getattr(ob, "cycles", None)
     return (float(getattr(cycles, "shadow_terminator_geometry_offset", 0.1)),
             float(getattr(cycles, "shadow_terminator_offset", 0.0)))
+
+
+def motion_blur_position(scene) -> str:
+    """Where the shutter sits around the frame (START, CENTER, END): on the
+    render settings in Blender 5.0, in Cycles' scene settings before."""
+    position = getattr(scene.render, "motion_blur_position", None)
+    if position is None:
+        position = getattr(getattr(scene, "cycles", None), "motion_blur_position", "CENTER")
+    return str(position)
+
+
+def object_motion(ob) -> tuple[bool, bool, int]:
+    """Object > Motion Blur (Cycles' object settings): (blur the transform,
+    blur deformation, motion steps); Cycles' defaults (True, True, 1)."""
+    cycles = getattr(ob, "cycles", None)
+    return (bool(getattr(cycles, "use_motion_blur", True)),
+            bool(getattr(cycles, "use_deform_motion", True)),
+            max(1, int(getattr(cycles, "motion_steps", 1))))

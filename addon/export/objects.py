@@ -11,7 +11,7 @@ import time
 import numpy as np
 from mdlc_core.scene import Instance, Scene, Texture
 
-from . import compat
+from . import compat, motion
 from .camera import border_region, export_camera, export_depth_of_field, render_size
 from .light import export_light
 from .material import MaterialExporter, image_pixels
@@ -71,9 +71,34 @@ def _check_mesh(mesh, name, report):
                     "coordinates; their triangles are skipped")
 
 
-def export_scene(depsgraph, timings: dict | None = None):
+def motion_blur(bscene, view_layer) -> bool:
+    """Render > Motion Blur and the view layer's switch (Cycles needs both)."""
+    return bool(bscene.render.use_motion_blur and getattr(view_layer, "use_motion_blur", True))
+
+
+def export_scene(depsgraph, timings: dict | None = None, engine=None):
     """Returns (Scene, region, Report). Raises ExportError for scenes that
-    cannot be rendered."""
+    cannot be rendered. With an engine and motion blur switched on, the
+    scene is exported at the shutter's middle and what moves gets its
+    transforms over the shutter (export/motion.py); the frame is restored
+    afterwards, whatever happens."""
+    bscene = depsgraph.scene
+    if engine is None or not motion_blur(bscene, depsgraph.view_layer):
+        return _export(depsgraph, timings, None)
+    frame, subframe = bscene.frame_current, bscene.frame_subframe
+    try:
+        position = compat.motion_blur_position(bscene)
+        if position != "CENTER":
+            engine.frame_set(*motion.key_frame(frame, subframe,
+                                               bscene.render.motion_blur_shutter, position, 0.0))
+        return _export(depsgraph, timings, (engine, frame, subframe))
+    finally:
+        engine.frame_set(frame, subframe)
+
+
+def _export(depsgraph, timings, blur):
+    """export_scene at the depsgraph's current time; blur: (engine, frame,
+    subframe) to sample motion over that frame's shutter, or None."""
     t0 = time.perf_counter()
     bscene = depsgraph.scene
     report = Report()
@@ -91,6 +116,8 @@ def export_scene(depsgraph, timings: dict | None = None):
     # share one temporary object, so inst.object's own address is no key.
     shared = {}
     shading_offset = []  # objects with a shadow-terminator shading offset
+    motion_keys, motion_steps = [], []  # per scene.instances, with motion blur
+    deforming = []  # meshes whose deformation motion blur is not rendered
     t_mesh = 0.0
     for inst in depsgraph.object_instances:
         ob = inst.object
@@ -105,6 +132,9 @@ def export_scene(depsgraph, timings: dict | None = None):
                 if len(scene.meshes) > first:
                     _check_mesh(scene.meshes[mesh_index], ob.name, report)
                 t_mesh += time.perf_counter() - tm
+                if (blur is not None and mesh_index >= 0 and compat.object_motion(ob.original)[1]
+                        and ob.original.is_deform_modified(bscene, "RENDER")):
+                    deforming.append(ob.name)
                 terminator, shading = compat.shadow_terminator(ob)
                 if shading > 0:
                     shading_offset.append(ob.name)
@@ -119,6 +149,9 @@ def export_scene(depsgraph, timings: dict | None = None):
                 mesh=mesh_index, matrix=np.array(inst.matrix_world, np.float64),
                 materials=slots, name=name, visible_camera=camera_ray,
                 visible_shadow=shadow_ray, holdout=holdout, shadow_terminator=terminator))
+            if blur is not None:
+                motion_keys.append(motion.instance_key(inst))
+                motion_steps.append(motion.instance_steps(inst, compat))
         elif kind == "LIGHT":
             light = export_light(ob, inst.matrix_world, report)
             if light is not None:
@@ -128,6 +161,10 @@ def export_scene(depsgraph, timings: dict | None = None):
         report.warn(f"Shadow Terminator > Shading Offset is not rendered by MDLC (objects "
                     f"{', '.join(sorted(shading_offset)[:5])}"
                     f"{', ...' if len(shading_offset) > 5 else ''}): shaded as with 0")
+    if deforming:
+        report.warn(f"Deformation motion blur is not rendered by MDLC yet (objects "
+                    f"{', '.join(sorted(deforming)[:5])}{', ...' if len(deforming) > 5 else ''}): "
+                    "their shape is the one at the shutter's middle")
     if not scene.instances:
         raise ExportError("Nothing to render: the scene has no visible geometry "
                           "(check the objects' render visibility)")
@@ -136,17 +173,29 @@ def export_scene(depsgraph, timings: dict | None = None):
     if not scene.lights and not emissive and not np.any(scene.world_color > 0):
         report.warn("The scene has no lights that emit: the image is black apart "
                     "from visible light shapes. Add a light or give one some power")
-    _check_unsupported(bscene, report)
+    _check_unsupported(bscene, report, blur is not None)
+    t2 = time.perf_counter()
+    if blur is not None:
+        engine, frame, subframe = blur
+        motion.sync_motion(engine, depsgraph, bscene, frame, subframe, scene, motion_keys,
+                           motion_steps, int(bscene.mdlc.motion_instants), compat)
     if timings is not None:
-        timings.update(meshes=t_mesh, objects=t1 - t0 - t_mesh)
+        timings.update(meshes=t_mesh, objects=t2 - t0 - t_mesh,
+                       motion=time.perf_counter() - t2)
     return scene, border_region(bscene, width, height), report
 
 
-def _check_unsupported(bscene, report):
+def _check_unsupported(bscene, report, blur: bool):
     """Scene features MDLC does not render yet: say so instead of silently
     ignoring them."""
-    if bscene.render.use_motion_blur:
-        report.warn("Motion blur is not rendered by MDLC yet: objects are frozen at the frame")
+    if bscene.render.use_motion_blur and not blur:
+        report.warn("Motion blur is only rendered by the render engine (F12 or blender -b): "
+                    "objects are frozen at the frame")
+    if not blur:
+        return
+    if getattr(getattr(bscene, "cycles", None), "rolling_shutter_type", "NONE") != "NONE":
+        report.warn("Rolling shutter is not rendered by MDLC: the whole frame is exposed "
+                    "at once")
 
 
 def export_world(bscene, report):
