@@ -7,7 +7,8 @@
 # Steps: build the extension (linux-x64, Python 3.13) and install it; build
 # scenes/showcase.py in that Blender and render it (-f 1, and -a over frames 1-2);
 # compare with this checkout's bpy render of the same script (< 0.1% mean
-# relative difference); check the panels MDLC opens (tools/lane_checks.py);
+# relative difference); check the panels MDLC opens and a motion-blurred render
+# (tools/lane_checks.py);
 # check the exit codes of a scene without a camera and one with nothing to render;
 # save screenshots of the Render, Material, Light, World and Camera tabs into docs/images.
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
@@ -51,6 +52,7 @@ ls "$ROOT$LANE/out/anim_0001.exr" "$ROOT$LANE/out/anim_0002.exr" > /dev/null
 echo "-a over frames 1-2: both written"
 python "$REPO/tools/lane_compare.py" "$ROOT$LANE/out/frame_0001.exr" $W $H 2>&1 | tail -1
 in_root blender -b --python "$LANE/lane_checks.py" -- panels 2>&1 | grep -E "panels accept|MISSING"
+in_root blender -b --python "$LANE/lane_checks.py" -- motion "$LANE/out" 2>&1 | grep "motion blur"
 for case in no_camera nothing; do
     in_root blender -b --python "$LANE/lane_checks.py" -- "$case" "$LANE/$case.blend" > /dev/null
     set +e

@@ -4,6 +4,8 @@ module): `blender -b --python tools/lane_checks.py -- CHECK [ARGS]`.
     panels              the panels ui.SHARED_PANELS lists accept MDLC (exit 1 if not)
     no_camera OUT       save a scene without a camera to OUT.blend
     nothing OUT         save a scene with a camera and a light but no geometry
+    motion OUT_DIR      the default cube moving across the frame renders blurred with
+                        Motion Blur on and sharp without, the frame restored (exit 1 if not)
 """
 import importlib
 import sys
@@ -46,7 +48,46 @@ def save_without(kind: str, path: str) -> int:
     return 0
 
 
+def motion(out_dir: str) -> int:
+    """Render the startup scene's cube moving 4 m over frames 1-2 at frame
+    1.5 with and without motion blur (engine.frame_set in a real Blender)."""
+    import numpy as np
+    engine = extension_module("engine")
+    scene = bpy.context.scene
+    scene.render.engine = "MDLC"
+    scene.render.resolution_x, scene.render.resolution_y = 64, 36
+    scene.render.resolution_percentage = 100
+    scene.render.image_settings.file_format = "OPEN_EXR"
+    scene.mdlc.eye_samples, scene.mdlc.indirect_paths = 16, 0
+    cube = bpy.data.objects["Cube"]
+    for frame, x in ((1, -2.0), (2, 2.0)):
+        cube.location.x = x
+        cube.keyframe_insert("location", index=0, frame=frame)
+    scene.frame_set(1, subframe=0.5)
+    images = []
+    for blur in (False, True):
+        scene.render.use_motion_blur = blur
+        scene.render.filepath = f"{out_dir}/motion_{int(blur)}.exr"
+        bpy.ops.render.render(write_still=True)
+        if engine.last_render["error"]:
+            print(f"motion blur: FAILED: {engine.last_render['error']}")
+            return 1
+        image = bpy.data.images.load(scene.render.filepath)
+        images.append(np.array(image.pixels[:]).reshape(36, 64, 4)[..., :3])
+    diff = float(np.abs(images[1] - images[0]).mean())
+    restored = scene.frame_current == 1 and abs(scene.frame_subframe - 0.5) < 1e-6
+    warned = [w for w in engine.last_render["warnings"] if "otion blur" in w]
+    print(f"motion blur: mean |blurred - sharp| {diff:.4f}, frame restored {restored}, "
+          f"warnings {warned}")
+    return 0 if diff > 0.005 and restored and not warned else 1
+
+
 if __name__ == "__main__":
     args = sys.argv[sys.argv.index("--") + 1:]
-    code = panels() if args[0] == "panels" else save_without(args[0], args[1])
+    if args[0] == "panels":
+        code = panels()
+    elif args[0] == "motion":
+        code = motion(args[1])
+    else:
+        code = save_without(args[0], args[1])
     sys.exit(code)
