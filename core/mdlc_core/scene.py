@@ -53,6 +53,9 @@ class Instance:
     triangles start from the round surface their normals describe.
     motion: (T, 4, 4) the transform at each of the scene's time instants,
     None for an instance that does not move (then `matrix` holds always).
+    mesh_motion: (T,) the mesh (index into Scene.meshes) at each instant, for
+    a deforming mesh (same triangles, moved vertices); None if it does not
+    deform (then `mesh` holds always).
     """
     mesh: int
     matrix: np.ndarray
@@ -63,6 +66,7 @@ class Instance:
     holdout: bool = False
     shadow_terminator: float = 0.1
     motion: np.ndarray | None = None
+    mesh_motion: np.ndarray | None = None
 
 
 @dataclass
@@ -217,9 +221,19 @@ class Scene:
 
 def at_instants(item):
     """(time instant, item as it is then) pairs for an Instance or Light:
-    [(-1, item)] when it does not move, else one per instant with `matrix`
-    set to that instant's transform (and no motion)."""
-    if item.motion is None:
+    [(-1, item)] when it neither moves nor deforms, else one per instant
+    with `matrix` (and an Instance's `mesh`) as they are then, and no
+    motion."""
+    meshes = getattr(item, "mesh_motion", None)
+    if item.motion is None and meshes is None:
         return [(-1, item)]
-    return [(t, replace(item, matrix=matrix, motion=None))
-            for t, matrix in enumerate(np.asarray(item.motion, np.float64))]
+    count = len(item.motion) if item.motion is not None else len(meshes)
+    out = []
+    for t in range(count):
+        now = {"motion": None}
+        if item.motion is not None:
+            now["matrix"] = np.asarray(item.motion[t], np.float64)
+        if meshes is not None:
+            now.update(mesh=int(meshes[t]), mesh_motion=None)
+        out.append((t, replace(item, **now)))
+    return out

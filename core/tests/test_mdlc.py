@@ -187,6 +187,28 @@ def test_motion_blur_is_the_mean_over_instants():
     assert all(np.abs(moving.combined - s).max() > 0.05 for s in stills)
 
 
+def test_deforming_mesh_renders_as_the_moving_one():
+    """A box whose vertices move (one mesh per instant, Instance.mesh_motion)
+    renders as the same box moved by per-instant transforms."""
+    from dataclasses import replace
+    instants = 4
+    settings = m.RenderSettings(method="EXACT", eye_samples=16)
+    moving = m.render(moving_scene(200, 16, 12, instants), settings)
+    sc = moving_scene(200, 16, 12, instants)
+    box = sc.instances[2]
+    base = sc.meshes[box.mesh]
+    ids = []
+    for mat in box.motion:  # translations: the same vertices, moved
+        sc.meshes.append(replace(base, positions=(base.positions + mat[:3, 3]).astype(np.float32)))
+        ids.append(len(sc.meshes) - 1)
+    box.motion, box.mesh_motion = None, np.array(ids)
+    deforming = m.render(sc, settings)
+    assert np.allclose(deforming.combined, moving.combined, rtol=1e-4, atol=1e-5)
+    # ...and not the still box.
+    box.mesh_motion = None
+    assert np.abs(m.render(sc, settings).combined - moving.combined).max() > 0.05
+
+
 @pytest.mark.parametrize("method, size", [("MDLC", (64, 48)), ("MDLC", (320, 180)),
                                           ("EXACT", (64, 48))])
 def test_bands_cover_the_image_and_keep_every_core_busy(method, size):
