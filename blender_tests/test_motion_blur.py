@@ -140,14 +140,47 @@ def test_moving_camera_is_blurred(scene):
     assert np.all(np.diff(y) > 0) and y[-1] - y[0] > 0.2
 
 
-def test_deforming_mesh_is_reported(scene):
+def test_deforming_mesh_gets_a_mesh_per_instant(scene):
+    """A cube bent by an animated Simple Deform: one mesh per instant, its
+    vertices linear between Blender's own at the key times."""
     scene.render.use_motion_blur = True
+    scene.mdlc.motion_instants = 4
     cube = bpy.data.objects["Cube"]
     mod = cube.modifiers.new("Bend", "SIMPLE_DEFORM")
     mod.angle = 0.0
     mod.keyframe_insert("angle", frame=1)
-    mod.angle = 1.0
+    mod.angle = 1.5
+    mod.keyframe_insert("angle", frame=2)
+
+    def vertices_at(t):
+        scene.frame_set(int(t), subframe=t - int(t))
+        me = cube.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+        return np.array([v.co[:] for v in me.vertices])
+    keys = [vertices_at(t) for t in (1.25, 1.5, 1.75)]
+    scene.frame_set(1, subframe=0.5)
+    core, _, report = export_scene(bpy.context.evaluated_depsgraph_get(),
+                                   engine=FrameSetter(scene))
+    inst = next(i for i in core.instances if i.name == "Cube")
+    assert inst.motion is None and inst.mesh_motion is not None and core.time_instants == 4
+    assert not any("Deformation" in w for w in report.warnings)
+    for k, index in enumerate(inst.mesh_motion):
+        x = 2 * (k + 0.5) / 4  # the instant on the keys' scale 0..2
+        step = min(int(x), 1)
+        want = (1 - (x - step)) * keys[step] + (x - step) * keys[step + 1]
+        assert core.meshes[index].positions == pytest.approx(want, abs=1e-5)
+    assert np.abs(core.meshes[inst.mesh_motion[0]].positions
+                  - core.meshes[inst.mesh_motion[-1]].positions).max() > 0.1
+
+
+def test_deformation_switched_off_stays_still(scene):
+    scene.render.use_motion_blur = True
+    cube = bpy.data.objects["Cube"]
+    cube.cycles.use_deform_motion = False
+    mod = cube.modifiers.new("Bend", "SIMPLE_DEFORM")
+    mod.angle = 0.0
+    mod.keyframe_insert("angle", frame=1)
+    mod.angle = 1.5
     mod.keyframe_insert("angle", frame=2)
     scene.frame_set(1, subframe=0.5)
-    _, _, report = export_scene(bpy.context.evaluated_depsgraph_get(), engine=FrameSetter(scene))
-    assert any("Deformation motion blur" in w and "Cube" in w for w in report.warnings)
+    core, _, _ = export_scene(bpy.context.evaluated_depsgraph_get(), engine=FrameSetter(scene))
+    assert all(i.mesh_motion is None for i in core.instances) and core.time_instants == 1

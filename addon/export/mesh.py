@@ -33,7 +33,7 @@ def _corner_tris(me, nt: int) -> np.ndarray:
     return _get(tris, "loops", nt, np.int32, 3)
 
 
-def _flat_normals(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+def flat_normals(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """Unit normals (K, 3) of triangles (K, 3) from their corners' winding
     (zero for degenerate ones, which the core drops)."""
     p = positions[triangles].astype(np.float64)
@@ -74,7 +74,7 @@ def export_mesh(me, name: str) -> Mesh | None:
         tri_poly = _get(me.loop_triangle_polygons, "value", nt, np.int32)
         flat = np.take(_get(sharp.data, "value", len(me.polygons), bool), tri_poly)
         if flat.any():
-            corner_normals[flat] = _flat_normals(positions, triangles[flat])[:, None, :]
+            corner_normals[flat] = flat_normals(positions, triangles[flat])[:, None, :]
     slots = np.zeros(nt, np.int32)
     mat_attr = me.attributes.get("material_index")
     if mat_attr is not None and mat_attr.domain == "FACE":

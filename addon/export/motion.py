@@ -14,8 +14,11 @@ is plain maths.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
+
+from .mesh import flat_normals, export_mesh
 
 
 def shutter_offset(position: str, shutter: float) -> float:
@@ -141,14 +144,16 @@ def instance_steps(inst, compat) -> int:
     return steps if use else 0
 
 
-def sync_motion(engine, depsgraph, bscene, frame, subframe, scene, keys, steps,
+def sync_motion(engine, depsgraph, bscene, frame, subframe, scene, keys, steps, deform,
                 instants: int, compat) -> bool:
     """Give the moving instances and camera of `scene` (exported at the
     shutter's middle) their transforms at `instants` shutter instants of
     frame + subframe: evaluates the depsgraph at every key time
-    (engine.frame_set; the caller restores the frame). keys, steps: per
-    scene.instances, instance_key and instance_steps. Returns whether
-    anything moves (then scene.time_instants = instants)."""
+    (engine.frame_set; the caller restores the frame). keys, steps, deform:
+    per scene.instances, instance_key, instance_steps and whether its mesh
+    deforms (its vertices are read at every key too, and it gets a mesh
+    per instant). Returns whether anything moves (then
+    scene.time_instants = instants)."""
     shutter = float(bscene.render.motion_blur_shutter)
     position = compat.motion_blur_position(bscene)
     cam_use, _, cam_steps = compat.object_motion(bscene.camera)
@@ -159,6 +164,8 @@ def sync_motion(engine, depsgraph, bscene, frame, subframe, scene, keys, steps,
     cam_times = key_times(cam_steps).tolist() if cam_use else []
     times = sorted(set().union(*wanted.values(), cam_times) - {0.0})
     seen = {key: {} for key in wanted}
+    deforming = {key for key, s, d in zip(keys, steps, deform) if d and s > 0}
+    shapes = {key: {} for key in deforming}
     cam_seen = {}
     for r in times:
         engine.frame_set(*key_frame(frame, subframe, shutter, position, r))
@@ -166,6 +173,8 @@ def sync_motion(engine, depsgraph, bscene, frame, subframe, scene, keys, steps,
             key = instance_key(inst)
             if r in wanted.get(key, ()):
                 seen[key][r] = np.array(inst.matrix_world, np.float64)
+                if key in deforming and r not in shapes[key]:
+                    shapes[key][r] = export_mesh(inst.object.data, "")
         if r in cam_times:
             cam_seen[r] = np.array(bscene.camera.evaluated_get(depsgraph).matrix_world,
                                    np.float64)
@@ -175,6 +184,9 @@ def sync_motion(engine, depsgraph, bscene, frame, subframe, scene, keys, steps,
         if s > 0:
             inst.motion = _motion(inst.matrix, key_times(s), seen[key], tau)
             moved |= inst.motion is not None
+        if key in deforming:
+            inst.mesh_motion = _mesh_motion(scene, inst.mesh, key_times(s), shapes[key], tau)
+            moved |= inst.mesh_motion is not None
     if cam_times:
         scene.camera.motion = _motion(scene.camera.matrix, key_times(cam_steps), cam_seen, tau)
         moved |= scene.camera.motion is not None
@@ -189,6 +201,53 @@ def _motion(reference, times, seen, tau):
     if np.allclose(keys, reference[None], rtol=0.0, atol=1e-9):
         return None
     return interpolate(keys, tau)
+
+
+def _mesh_motion(scene, index, times, shapes, tau):
+    """(T,) indices of new meshes at tau, the vertices and corner normals
+    linear between the keys' (as Cycles' motion triangles); None when no
+    key differs from the reference mesh or the topology changes (Cycles
+    then drops deformation blur too)."""
+    ref = scene.meshes[index]
+    keys = []
+    for r in times:
+        shape = _key_shape(ref, ref if r == 0.0 else shapes.get(r, ref))
+        if shape is None:
+            return None
+        keys.append(shape)
+    if all(np.array_equal(p, ref.positions) for p, _ in keys):
+        return None
+    ids = []
+    n = len(keys)
+    for t in np.clip(tau, 0.0, 1.0):
+        step = min(int(t * (n - 1)), n - 2)
+        f = t * (n - 1) - step
+        (p0, n0), (p1, n1) = keys[step], keys[step + 1]
+        normals = (1 - f) * n0 + f * n1
+        normals /= np.maximum(np.linalg.norm(normals, axis=-1, keepdims=True), 1e-30)
+        scene.meshes.append(replace(ref, positions=((1 - f) * p0 + f * p1).astype(np.float32),
+                                    corner_normals=normals.astype(np.float32)))
+        ids.append(len(scene.meshes) - 1)
+    return np.array(ids, np.int64)
+
+
+def _key_shape(ref, mesh):
+    """A key's (positions, corner normals) on the reference mesh's
+    triangles, float64; None when its vertex count differs. Blender may
+    split a deformed quad along the other diagonal: then smooth corners
+    take the key's normal at their vertex and flat triangles their face
+    normal."""
+    if mesh is None or mesh.positions.shape != ref.positions.shape:
+        return None
+    positions = mesh.positions.astype(np.float64)
+    if np.array_equal(mesh.triangles, ref.triangles):
+        return positions, mesh.corner_normals.astype(np.float64)
+    at_vertex = np.zeros_like(positions)
+    at_vertex[mesh.triangles.ravel()] = mesh.corner_normals.reshape(-1, 3)
+    normals = at_vertex[ref.triangles]
+    flat = (ref.corner_normals == ref.corner_normals[:, :1]).all(axis=(1, 2))
+    normals[flat] = flat_normals(positions, ref.triangles[flat])[:, None, :]
+    return positions, normals
 
 
 def shutter_curve(render, samples: int = 256) -> np.ndarray:

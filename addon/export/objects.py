@@ -116,8 +116,8 @@ def _export(depsgraph, timings, blur):
     # share one temporary object, so inst.object's own address is no key.
     shared = {}
     shading_offset = []  # objects with a shadow-terminator shading offset
-    motion_keys, motion_steps = [], []  # per scene.instances, with motion blur
-    deforming = []  # meshes whose deformation motion blur is not rendered
+    motion_keys, motion_steps, motion_deform = [], [], []  # per scene.instances, when blurred
+    deforming = []  # objects whose deformation motion blur is not rendered (not meshes)
     t_mesh = 0.0
     for inst in depsgraph.object_instances:
         ob = inst.object
@@ -132,19 +132,22 @@ def _export(depsgraph, timings, blur):
                 if len(scene.meshes) > first:
                     _check_mesh(scene.meshes[mesh_index], ob.name, report)
                 t_mesh += time.perf_counter() - tm
-                if (blur is not None and mesh_index >= 0 and compat.object_motion(ob.original)[1]
-                        and ob.original.is_deform_modified(bscene, "RENDER")):
+                deform = (blur is not None and mesh_index >= 0
+                          and compat.object_motion(ob.original)[1]
+                          and ob.original.is_deform_modified(bscene, "RENDER"))
+                if deform and ob.type != "MESH":
                     deforming.append(ob.name)
+                    deform = False
                 terminator, shading = compat.shadow_terminator(ob)
                 if shading > 0:
                     shading_offset.append(ob.name)
                 info = shared[key] = (mesh_index, _slot_materials(ob, materials, mesh_index),
                                       ob.name, bool(ob.visible_camera),
                                       bool(ob.visible_shadow), bool(ob.is_holdout),
-                                      terminator)
+                                      terminator, deform)
             if info[0] < 0:
                 continue
-            mesh_index, slots, name, camera_ray, shadow_ray, holdout, terminator = info
+            mesh_index, slots, name, camera_ray, shadow_ray, holdout, terminator, deform = info
             scene.instances.append(Instance(
                 mesh=mesh_index, matrix=np.array(inst.matrix_world, np.float64),
                 materials=slots, name=name, visible_camera=camera_ray,
@@ -152,6 +155,7 @@ def _export(depsgraph, timings, blur):
             if blur is not None:
                 motion_keys.append(motion.instance_key(inst))
                 motion_steps.append(motion.instance_steps(inst, compat))
+                motion_deform.append(deform)
         elif kind == "LIGHT":
             light = export_light(ob, inst.matrix_world, report)
             if light is not None:
@@ -162,7 +166,7 @@ def _export(depsgraph, timings, blur):
                     f"{', '.join(sorted(shading_offset)[:5])}"
                     f"{', ...' if len(shading_offset) > 5 else ''}): shaded as with 0")
     if deforming:
-        report.warn(f"Deformation motion blur is not rendered by MDLC yet (objects "
+        report.warn(f"Deformation motion blur is only rendered for meshes (objects "
                     f"{', '.join(sorted(deforming)[:5])}{', ...' if len(deforming) > 5 else ''}): "
                     "their shape is the one at the shutter's middle")
     if not scene.instances:
@@ -178,7 +182,8 @@ def _export(depsgraph, timings, blur):
     if blur is not None:
         engine, frame, subframe = blur
         motion.sync_motion(engine, depsgraph, bscene, frame, subframe, scene, motion_keys,
-                           motion_steps, int(bscene.mdlc.motion_instants), compat)
+                           motion_steps, motion_deform, int(bscene.mdlc.motion_instants),
+                           compat)
     if timings is not None:
         timings.update(meshes=t_mesh, objects=t2 - t0 - t_mesh,
                        motion=time.perf_counter() - t2)
