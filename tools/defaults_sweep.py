@@ -80,10 +80,11 @@ def reference(name, build, res, bounces):
     return ref
 
 
-def sweep(name, build, res, bounces):
+def sweep(name, build, res, bounces, defaults):
+    """Rows (setting, value, seconds, error): the defaults first, then each
+    setting of VARIED that matters in this scene at its other values."""
     ref = reference(name, build, res, bounces)
     scene = build(res)
-    defaults = {k: harness.addon_defaults()[k] for k in VARIED}
     rows = []
 
     def render(key, value):
@@ -141,17 +142,15 @@ def main(argv=None):
                     help="which scenes, by index (default all)")
     args = ap.parse_args(argv)
     res = tuple(args.size)
-    harness.ensure_addon()
-    defaults = {k: harness.addon_defaults()[k] for k in VARIED}
-    results = [sweep(*SCENES[i][:2], res, SCENES[i][2]) for i in args.scenes]
-    command_args = "".join(f" {a}" for a in (argv if argv is not None else sys.argv[1:]))
+    every = harness.addon_defaults()
+    defaults = {k: every[k] for k in VARIED}
+    results = [sweep(*SCENES[i][:2], res, SCENES[i][2], defaults) for i in args.scenes]
     images = os.path.join(REPO, "docs", "images")
     os.makedirs(images, exist_ok=True)
     plot(results, defaults, os.path.join(images, "defaults_sweep.png"))
     lines = ["# Default settings: the sweep", "",
-             f"Written by `tools/defaults_sweep.sh{command_args}` at commit "
-             f"{provenance.commit()} on {time.strftime('%Y-%m-%d', time.gmtime())}, "
-             f"{os.cpu_count()} cores, {res[0]}x{res[1]} pixels. Each row changes one "
+             f"{provenance.written_by('tools/defaults_sweep.sh', argv)}, "
+             f"{res[0]}x{res[1]} pixels. Each row changes one "
              "setting of the add-on's defaults (first row). Error: mean absolute relative "
              f"error against Cycles at {REFERENCE_SPP} samples with the scene's diffuse "
              "bounces; time: wall seconds of the whole render, export included.", "",
@@ -164,9 +163,7 @@ def main(argv=None):
         lines += [f"| {k} | {'' if v is None else v} | {t:.2f} | {t / base_t:.2f} | "
                   f"{100 * e:.2f}% |" for k, v, t, e in r["rows"]]
         lines.append("")
-    with open(os.path.join(REPO, "docs", "defaults.md"), "w") as f:
-        f.write("\n".join(lines))
-    print("\n".join(lines))
+    provenance.write_doc("defaults.md", lines)
 
 
 if __name__ == "__main__":

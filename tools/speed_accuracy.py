@@ -200,13 +200,10 @@ def main(argv=None):
     args = ap.parse_args(argv)
     res = tuple(args.size or ((48, 27) if args.quick else (320, 180)))
     results = [sweep(*SCENES[i][:2], res, args.quick, SCENES[i][2]) for i in args.scenes]
-    command_args = "".join(f" {a}" for a in (argv if argv is not None else sys.argv[1:]))
     images = os.path.join(REPO, "docs", "images")
     os.makedirs(images, exist_ok=True)
     lines = ["# Speed against accuracy", "",
-             f"Written by `tools/speed_accuracy.sh{command_args}` at commit "
-             f"{provenance.commit()} on "
-             f"{time.strftime('%Y-%m-%d', time.gmtime())}, {os.cpu_count()} cores, "
+             f"{provenance.written_by('tools/speed_accuracy.sh', argv)}, "
              f"{res[0]}x{res[1]} pixels. Both engines: diffuse materials, the scene's "
              "diffuse bounces, no caustics. Error: mean absolute relative error against Cycles at the "
              "reference sample count (another seed), over every pixel and away from edges "
@@ -224,9 +221,7 @@ def main(argv=None):
         lines += [f"| {s} | {label} | {t:.2f} | {100 * e:.2f}% | {100 * inner:.2f}% |"
                   for s, label, t, e, inner in r["rows"]]
         lines.append("")
-    with open(os.path.join(REPO, "docs", "speed_accuracy.md"), "w") as f:
-        f.write("\n".join(lines))
-    print("\n".join(lines))
+    provenance.write_doc("speed_accuracy.md", lines)
 
 
 if __name__ == "__main__":

@@ -103,6 +103,13 @@ def _slerp(q0: np.ndarray, q1: np.ndarray, t: float) -> np.ndarray:
     return (math.sin((1 - t) * theta) * q0 + math.sin(t * theta) * q1) / math.sin(theta)
 
 
+def _segment(t: float, n: int) -> tuple[int, float]:
+    """(k, f): tau t in [0, 1] lies between keys k and k + 1 of n equally
+    spaced keys, a fraction f of the way (Cycles' motion interpolation)."""
+    step = min(int(t * (n - 1)), n - 2)
+    return step, t * (n - 1) - step
+
+
 def interpolate(keys: np.ndarray, tau: np.ndarray) -> np.ndarray:
     """(T, 4, 4) transforms at tau (T,) in [0, 1] from keys (N, 4, 4) at
     equally spaced times (N >= 2): translation and scale/shear linear,
@@ -116,8 +123,7 @@ def interpolate(keys: np.ndarray, tau: np.ndarray) -> np.ndarray:
     out[:, 3, 3] = 1.0
     n = len(keys)
     for j, t in enumerate(np.clip(np.asarray(tau, np.float64), 0.0, 1.0)):
-        step = min(int(t * (n - 1)), n - 2)
-        f = t * (n - 1) - step
+        step, f = _segment(t, n)
         (t0, q0, s0), (t1, q1, s1) = parts[step], parts[step + 1]
         out[j, :3, :3] = _rotation(_slerp(q0, q1, f)) @ ((1 - f) * s0 + f * s1)
         out[j, :3, 3] = (1 - f) * t0 + f * t1
@@ -145,15 +151,15 @@ def instance_steps(inst, compat) -> int:
 
 
 def sync_motion(engine, depsgraph, bscene, frame, subframe, scene, keys, steps, deform,
-                instants: int, compat) -> bool:
+                instants: int, compat) -> None:
     """Give the moving instances and camera of `scene` (exported at the
     shutter's middle) their transforms at `instants` shutter instants of
     frame + subframe: evaluates the depsgraph at every key time
     (engine.frame_set; the caller restores the frame). keys, steps, deform:
     per scene.instances, instance_key, instance_steps and whether its mesh
     deforms (its vertices are read at every key too, and it gets a mesh
-    per instant). Returns whether anything moves (then
-    scene.time_instants = instants)."""
+    per instant). scene.time_instants becomes `instants` if anything moves,
+    else 1."""
     shutter = float(bscene.render.motion_blur_shutter)
     position = compat.motion_blur_position(bscene)
     cam_use, _, cam_steps = compat.object_motion(bscene.camera)
@@ -191,7 +197,6 @@ def sync_motion(engine, depsgraph, bscene, frame, subframe, scene, keys, steps, 
         scene.camera.motion = _motion(scene.camera.matrix, key_times(cam_steps), cam_seen, tau)
         moved |= scene.camera.motion is not None
     scene.time_instants = instants if moved else 1
-    return moved
 
 
 def _motion(reference, times, seen, tau):
@@ -220,8 +225,7 @@ def _mesh_motion(scene, index, times, shapes, tau):
     ids = []
     n = len(keys)
     for t in np.clip(tau, 0.0, 1.0):
-        step = min(int(t * (n - 1)), n - 2)
-        f = t * (n - 1) - step
+        step, f = _segment(t, n)
         (p0, n0), (p1, n1) = keys[step], keys[step + 1]
         normals = (1 - f) * n0 + f * n1
         normals /= np.maximum(np.linalg.norm(normals, axis=-1, keepdims=True), 1e-30)
