@@ -27,6 +27,19 @@ from ..trace.tracer import Tracer
 from .film import RenderStats
 
 
+STAGES = ("geometry", "materials", "lights")
+"""What a PreparedScene builds, in dependency order: geometry (world-space
+triangles, their Embree scenes), materials (the material table) and
+lights (every light point, VPLs included, and the light tree). The
+camera and pixel filter are cheap and built every time."""
+
+
+def _light_inputs(settings: RenderSettings) -> tuple:
+    """The settings the light stage depends on: a change rebuilds it."""
+    return (settings.lights, settings.indirect, settings.method, settings.exact_below,
+            settings.tree_builder, settings.cut.representatives)
+
+
 class PreparedScene:
     """A scene and its settings prepared for shading: camera, geometry,
     tracer, materials, lights (LightPoints, VPLs included) and
@@ -34,22 +47,67 @@ class PreparedScene:
     (LightTree and its kernel arrays; None when the method sums every pair
     exactly), shapes (the light shapes eye rays see), filter,
     normal_scale (the gather trees' normal weight) and stats (RenderStats
-    with the preparation's counts and `seconds` per stage)."""
+    with the preparation's counts and `seconds` per stage built).
 
-    def __init__(self, scene: Scene, settings: RenderSettings):
-        t0 = time.perf_counter()
+    previous: an earlier PreparedScene of the same scene, whose stages this
+    one takes over unless they are in `changed` (a subset of STAGES; the
+    caller says what it edited: meshes or instances -> "geometry", a
+    material -> "materials", a light or the world -> "lights"). A rebuilt
+    stage rebuilds the ones after it that read it (geometry and materials
+    -> lights), and light settings that differ rebuild the lights.
+    `rebuilt` is the set of stages this one built."""
+
+    def __init__(self, scene: Scene, settings: RenderSettings,
+                 previous: PreparedScene | None = None, changed=STAGES):
+        if settings.method not in METHODS:
+            raise ValueError(f"unknown method {settings.method!r}")
+        stale = set(STAGES) if previous is None or (
+            scene.time_instants != previous.scene.time_instants) else set(changed)
+        if stale & {"geometry", "materials"} or (
+                previous is not None and _light_inputs(settings) != _light_inputs(
+                    previous.settings)):
+            stale.add("lights")
+        self.rebuilt = frozenset(stale)
         self.scene = scene
         self.settings = settings
-        self.stats = RenderStats(width=scene.camera.width, height=scene.camera.height)
+        self.stats = RenderStats(width=scene.camera.width, height=scene.camera.height,
+                                 method=settings.method)
         self.camera = CameraModel(scene.camera)
-        self.geometry = build_geometry(scene)
+        self.filter = PixelFilter(settings.filter_type, settings.filter_width)
+        if "geometry" in stale:
+            self._build_geometry()
+        else:
+            self._take(previous, "geometry", "tracer", "normal_scale")
         self.stats.triangles = self.geometry.triangle_count
         self.stats.dropped_triangles = self.geometry.dropped_triangles
+        if "materials" in stale:
+            self.materials = MaterialTable(scene)
+        else:
+            self._take(previous, "materials")
+        if "lights" in stale:
+            self._build_lights()
+        else:
+            self._take(previous, "lights", "light_arrays", "shapes", "tree", "light_nodes")
+            for name in ("vpls", "light_points", "lights_per_instant"):
+                setattr(self.stats, name, getattr(previous.stats, name))
+
+    def _take(self, previous: PreparedScene, *names):
+        for name in names:
+            setattr(self, name, getattr(previous, name))
+
+    def _build_geometry(self):
+        t0 = time.perf_counter()
+        self.geometry = g = build_geometry(self.scene)
         t1 = time.perf_counter()
-        g = self.geometry
         self.tracer = Tracer(g.vertices, g.triangles, g.camera_mask, g.shadow_mask, g.tri_time)
-        t2 = time.perf_counter()
-        self.materials = MaterialTable(scene)
+        # The gather trees' split key weighs normals by the scene diagonal / 8.
+        v = g.vertices
+        self.normal_scale = float(np.linalg.norm(v.max(0) - v.min(0))) / 8.0 if len(v) else 1.0
+        self.stats.seconds.update(geometry=t1 - t0, bvh=time.perf_counter() - t1)
+
+    def _build_lights(self):
+        t0 = time.perf_counter()
+        scene, settings = self.scene, self.settings
         sampling = settings.lights
         self.lights = LightPoints.concatenate([
             discretise_lights(scene.lights, sampling),
@@ -64,11 +122,7 @@ class PreparedScene:
         timed = int((self.lights.time >= 0).sum())
         self.stats.lights_per_instant = (len(self.lights) - timed
                                          + timed / max(1, scene.time_instants))
-        self.filter = PixelFilter(settings.filter_type, settings.filter_width)
-        t3 = time.perf_counter()
-        if settings.method not in METHODS:
-            raise ValueError(f"unknown method {settings.method!r}")
-        self.stats.method = settings.method
+        t1 = time.perf_counter()
         self.light_arrays = arrays.light_arrays(self.lights)
         self.shapes = visible_shapes(scene.lights)
         self.tree = self.light_nodes = None
@@ -78,9 +132,12 @@ class PreparedScene:
             self.tree = build_light_tree(self.lights, settings.tree_builder, sampling.seed,
                                          settings.cut.representatives)
             self.light_nodes = arrays.light_nodes(self.tree)
-        # The gather trees' split key weighs normals by the scene diagonal / 8.
-        v = g.vertices
-        self.normal_scale = float(np.linalg.norm(v.max(0) - v.min(0))) / 8.0 if len(v) else 1.0
-        t4 = time.perf_counter()
-        self.stats.seconds.update(geometry=t1 - t0, bvh=t2 - t1, lights=t3 - t2,
-                                  light_tree=t4 - t3)
+        self.stats.seconds.update(lights=t1 - t0, light_tree=time.perf_counter() - t1)
+
+    def nbytes(self) -> int:
+        """Bytes held by the prepared scene's arrays (geometry, light points
+        and their kernel copies, light tree nodes); Embree's own BVH memory
+        is not visible from Python."""
+        parts = [vars(self.geometry).values(), vars(self.lights).values(), self.light_arrays,
+                 self.light_nodes or ()]
+        return int(sum(v.nbytes for part in parts for v in part if isinstance(v, np.ndarray)))

@@ -19,7 +19,7 @@ from ..scene import Scene
 from ..settings import RenderSettings
 from .band import BandResult, shade_band
 from .film import Film, RenderOutput
-from .prepared import PreparedScene
+from .prepared import STAGES, PreparedScene
 
 
 BANDS_PER_CORE = 8  # bands per core at least (the last ones run while other cores idle)
@@ -35,10 +35,15 @@ def _prepared(name: str) -> property:
 
 
 class Renderer:
-    """Prepares a scene once (geometry, tracer, light points), then renders."""
+    """Prepares a scene once (geometry, tracer, light points), then renders.
+    previous: a Renderer of an earlier version of the scene whose prepared
+    stages are reused unless named in `changed` (PreparedScene)."""
 
-    def __init__(self, scene: Scene, settings: RenderSettings):
-        self.prepared = PreparedScene(scene, settings)
+    def __init__(self, scene: Scene, settings: RenderSettings,
+                 previous: Renderer | None = None, changed=STAGES):
+        self.prepared = PreparedScene(scene, settings,
+                                      previous.prepared if previous is not None else None,
+                                      changed)
 
     # What callers read of the preparation (tools, tests, the add-on).
     scene = _prepared("scene")
