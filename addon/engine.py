@@ -1,16 +1,25 @@
 """The MDLC RenderEngine: export, render with mdlc_core, write passes."""
 import time
 import traceback
+from dataclasses import replace
 
 import bpy
 import mdlc_core
+from mdlc_core.renderer.memory import peak_resident_bytes
 from mdlc_core.settings import CutSettings, LightSampling, VPLSettings
 
 from . import denoise, passes
 from .export import ExportError, export_scene
+from .export.camera import view_camera
+from .export.objects import motion_blur
+from .export.sync import SceneSync
+from .properties import PREVIEW
+from .viewport import ViewportSession
 
 #: The outcome of the last render in this session, for scripts and the CLI:
-#: {'error': str or None, 'warnings': [...], 'stats': RenderStats or None}.
+#: {'error': str or None, 'warnings': [...], 'stats': RenderStats or None,
+#: 'denoised': bool, 'rebuilt': the prepared stages rebuilt with Persistent
+#: Data (None without)}.
 last_render = {"error": None, "warnings": [], "stats": None}
 
 
@@ -38,26 +47,43 @@ def render_settings(scene, region) -> mdlc_core.RenderSettings:
                              world=s.world_samples, seed=s.seed))
 
 
+def preview_settings(scene) -> mdlc_core.RenderSettings:
+    """render_settings at preview quality (properties.PREVIEW), never
+    dearer than the scene's own: the rendered viewport and material
+    previews."""
+    st = render_settings(scene, None)
+    p = PREVIEW
+    lights = st.lights
+    return replace(
+        st, eye_samples=min(st.eye_samples, p["eye_samples"]),
+        cut=replace(st.cut, error_ratio=max(st.cut.error_ratio, p["error_ratio"])),
+        indirect=replace(st.indirect, paths=min(st.indirect.paths, p["indirect_paths"])),
+        lights=replace(lights, area=min(lights.area, p["area_light_samples"]),
+                       sphere=min(lights.sphere, p["sphere_light_samples"]),
+                       sun=min(lights.sun, p["sun_samples"]),
+                       emission=min(lights.emission, p["emission_samples"]),
+                       world=min(lights.world, p["world_samples"])))
+
+
+def _mib(n: int) -> float:
+    return n / 2 ** 20
+
+
 class MDLCRenderEngine(bpy.types.RenderEngine):
     bl_idname = "MDLC"
     bl_label = "MDLC"
-    bl_use_preview = False
+    bl_use_preview = True
     bl_use_postprocess = True
     bl_use_eevee_viewport = True
     bl_use_shading_nodes_custom = False
 
     def render(self, depsgraph):
-        last_render.update(error=None, warnings=[], stats=None, denoised=False)
+        last_render.update(error=None, warnings=[], stats=None, denoised=False, rebuilt=None)
         scene = depsgraph.scene
         t0 = time.perf_counter()
         timings = {}
         try:
-            core_scene, region, report = export_scene(depsgraph, timings, engine=self)
-            for w in report.warnings:
-                self.report({"WARNING"}, w)
-            last_render["warnings"] = list(report.warnings)
-            self.update_stats("", "MDLC | Preparing scene")
-            renderer = mdlc_core.Renderer(core_scene, render_settings(scene, region))
+            renderer = self._prepare(depsgraph, timings)
         except ExportError as e:
             self._fail(str(e))
             return
@@ -65,7 +91,10 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
             traceback.print_exc()
             self._fail(f"MDLC could not prepare the scene: {type(e).__name__}: {e}")
             return
-        renderer.stats.seconds["export"] = time.perf_counter() - t0
+        renderer.stats.seconds["export"] = time.perf_counter() - t0 - sum(
+            renderer.stats.seconds.values())
+        self.update_memory_stats(_mib(renderer.prepared.nbytes()),
+                                 _mib(peak_resident_bytes()))
         x0, y0, x1, y1 = renderer.region()
         # Blender's render result already covers just the border: (0, 0) is its corner.
         result = self.begin_result(0, 0, x1 - x0, y1 - y0)
@@ -110,6 +139,104 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
         self.update_stats("", f"MDLC | {stats.summary()}")
         print(f"MDLC: {stats.summary()}")
 
+    def _prepare(self, depsgraph, timings) -> mdlc_core.Renderer:
+        """Export and prepare. A material preview renders at preview quality
+        without warnings; with Persistent Data (and no motion blur) the
+        export and the prepared stages the depsgraph's updates leave
+        unchanged are kept from the last render of this engine."""
+        scene = depsgraph.scene
+        keep = (scene.render.use_persistent_data and not self.is_preview
+                and not motion_blur(scene, depsgraph.view_layer))
+        sync = getattr(self, "persistent", None) if keep else None
+        if not keep:
+            self.persistent = None
+        if sync is None and keep:
+            sync = self.persistent = SceneSync()
+            self.persistent_renderer = None
+        if sync is not None:
+            first = self.persistent_renderer is None
+            core_scene, region, report, stale = sync.export(
+                depsgraph, None if first else depsgraph.updates)
+        else:
+            core_scene, region, report = export_scene(depsgraph, timings, engine=self)
+        if not self.is_preview:
+            for w in report.warnings:
+                self.report({"WARNING"}, w)
+            last_render["warnings"] = list(report.warnings)
+        self.update_stats("", "MDLC | Preparing scene")
+        settings = (replace(preview_settings(scene), region=region) if self.is_preview
+                    else render_settings(scene, region))
+        if sync is None:
+            return mdlc_core.Renderer(core_scene, settings)
+        renderer = mdlc_core.Renderer(core_scene, settings,
+                                      previous=self.persistent_renderer, changed=stale)
+        self.persistent_renderer = renderer
+        last_render["rebuilt"] = sorted(renderer.prepared.rebuilt)
+        return renderer
+
+    # The rendered viewport. Its ViewportSession (viewport.py) renders on
+    # its own thread and never touches this engine; view_update exports on
+    # the main thread, view_draw restarts for a moved view and draws.
+
+    def view_update(self, context, depsgraph):
+        session = getattr(self, "session", None)
+        if session is None:
+            session = self.session = ViewportSession()
+            session.sync = SceneSync()
+            updates = None
+        else:
+            updates = depsgraph.updates
+            if not len(updates):
+                return
+        region, view = context.region, context.region_data
+        session.view = _view_key(region, view)
+        camera = view_camera(view.window_matrix, view.view_matrix, region.width, region.height)
+        try:
+            scene, _, report, stale = session.sync.export(depsgraph, updates, camera)
+        except ExportError as e:
+            session.error = str(e)
+            session.sync = SceneSync()
+            return
+        for w in report.warnings:
+            print(f"MDLC viewport: {w}")
+        s = depsgraph.scene.mdlc
+        session.submit(scene, stale, preview_settings(depsgraph.scene), s.preview_time_limit,
+                       s.use_viewport_denoising)
+
+    def view_draw(self, context, depsgraph):
+        session = getattr(self, "session", None)
+        if session is None:
+            return
+        region, view = context.region, context.region_data
+        key = _view_key(region, view)
+        if key != session.view and session.scene is not None:
+            session.view = key
+            camera = view_camera(view.window_matrix, view.view_matrix, region.width,
+                                 region.height)
+            s = depsgraph.scene.mdlc
+            session.submit(replace(session.scene, camera=camera), (),
+                           preview_settings(depsgraph.scene), s.preview_time_limit,
+                           s.use_viewport_denoising)
+        frame = session.frame
+        if session.error is not None:
+            self.update_stats("", session.error)
+        elif frame is not None:
+            self.update_stats("", f"MDLC | {frame.status} | {frame.seconds:.1f} s")
+        if frame is not None:
+            display = getattr(self, "display", None)
+            if display is None:
+                from .display import Display  # the gpu module exists only with a window
+                display = self.display = Display()
+            display.upload(frame.pixels)
+            display.draw(self, depsgraph.scene, region.width, region.height)
+        if session.busy:
+            self.tag_redraw()
+
+    def __del__(self):
+        session = getattr(self, "session", None)
+        if session is not None:
+            session.stop()
+
     def _denoise(self, scene, output) -> dict:
         """With Denoise on, Combined becomes the denoised image and the
         Noisy Image pass keeps it as rendered ({pass: array} for
@@ -138,6 +265,12 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
 
     def update_render_passes(self, scene=None, renderlayer=None):
         passes.register_passes(self, scene, renderlayer)
+
+
+def _view_key(region, view) -> tuple:
+    """What a view_draw compares to see that the view moved or resized."""
+    return (region.width, region.height, tuple(map(tuple, view.window_matrix)),
+            tuple(map(tuple, view.view_matrix)))
 
 
 def register():

@@ -3,6 +3,14 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty
 
 
+#: Preview quality: a looser error ratio, fewer eye samples, light points
+#: and paths. The Preview sampling preset sets these; the rendered viewport
+#: and material previews render with them (or the scene's own settings
+#: where those are cheaper).
+PREVIEW = dict(error_ratio=0.05, eye_samples=4, area_light_samples=16, sphere_light_samples=8,
+               sun_samples=8, emission_samples=256, world_samples=256, indirect_paths=10000)
+
+
 class MDLCSceneSettings(bpy.types.PropertyGroup):
     method: EnumProperty(
         name="Method",
@@ -72,6 +80,13 @@ class MDLCSceneSettings(bpy.types.PropertyGroup):
         description="Denoise the final render with OpenImageDenoise (shipped with Blender), "
                     "guided by the Diffuse Color and Normal passes; the image before "
                     "denoising stays available as the Noisy Image pass")
+    use_viewport_denoising: BoolProperty(
+        name="Denoise Viewport", default=False,
+        description="Denoise the rendered viewport once it has refined (OpenImageDenoise)")
+    preview_time_limit: FloatProperty(
+        name="Viewport Time Limit", default=0.0, min=0.0, soft_max=600.0, unit="TIME_ABSOLUTE",
+        description="Seconds after an edit at which the rendered viewport stops refining "
+                    "and keeps its image (0: refine to preview quality)")
 
 
 class MDLCViewLayerSettings(bpy.types.PropertyGroup):

@@ -4,6 +4,8 @@ that draw what MDLC exports (material slots and surface, light, world,
 depth of field, object visibility and shadow terminator)."""
 import bpy
 
+from .properties import PREVIEW
+
 ENGINE = "MDLC"
 # Blender panels that make sense for any engine, shown for MDLC too.
 _BORROWED_ENGINE = "BLENDER_RENDER"
@@ -79,11 +81,6 @@ def missing_panels(names) -> list:
             if not set((entry,) if isinstance(entry, str) else entry) & set(names)]
 
 
-#: Sampling presets: Preview trades accuracy for a quick look (a looser
-#: error ratio, fewer eye samples, light points and paths); Final sets the
-#: same settings back to their defaults.
-PREVIEW = dict(error_ratio=0.05, eye_samples=4, area_light_samples=16, sphere_light_samples=8,
-               sun_samples=8, emission_samples=256, world_samples=256, indirect_paths=10000)
 
 
 class MDLC_OT_sampling_preset(bpy.types.Operator):
@@ -133,6 +130,8 @@ class MDLC_PT_sampling(_MDLCPanel, bpy.types.Panel):
         row.prop(s, "motion_instants")
         layout.prop(s, "seed")
         layout.prop(s, "use_denoising")
+        layout.prop(s, "use_viewport_denoising")
+        layout.prop(s, "preview_time_limit")
 
 
 class MDLC_PT_sampling_cuts(_MDLCPanel, bpy.types.Panel):

@@ -72,3 +72,26 @@ def export_depth_of_field(camera: Camera, camera_object, depsgraph, report) -> N
     camera.aperture_blades = dof.aperture_blades if dof.aperture_blades >= 3 else 0
     camera.aperture_rotation = dof.aperture_rotation
     camera.aperture_ratio = dof.aperture_ratio
+
+
+def view_camera(window_matrix, view_matrix, width: int, height: int) -> Camera:
+    """The Camera of a 3D view region (`region_data.window_matrix` and
+    `view_matrix`, OpenGL conventions, rows as in mathutils) of width x
+    height pixels: perspective or orthographic as the projection is, with
+    its clip range, off-centre shift and, in camera view, the zoom and
+    offset of the camera frame inside the region. Depth of field is not
+    rendered in the viewport."""
+    p = np.array(window_matrix, np.float64)
+    aspect = width / height
+    ortho = abs(p[3, 3] - 1.0) < 1e-9 and abs(p[3, 2]) < 1e-9
+    if ortho:
+        near, far = (p[2, 3] + 1.0) / p[2, 2], (p[2, 3] - 1.0) / p[2, 2]
+        kind = dict(kind="ORTHO", ortho_scale=2.0 / p[0, 0], shift_x=-p[0, 3] / 2.0,
+                    shift_y=-p[1, 3] / (2.0 * aspect))
+    else:
+        near, far = p[2, 3] / (p[2, 2] - 1.0), p[2, 3] / (p[2, 2] + 1.0)
+        kind = dict(kind="PERSP", lens=18.0 * p[0, 0], shift_x=p[0, 2] / 2.0,
+                    shift_y=p[1, 2] / (2.0 * aspect))
+    return Camera(matrix=np.linalg.inv(np.array(view_matrix, np.float64)), width=width,
+                  height=height, sensor_width=36.0, sensor_fit="HORIZONTAL",
+                  clip_start=float(near), clip_end=float(far), **kind)

@@ -14,6 +14,8 @@ from mdlc_core.bsdf.materials import SHARP_ROUGHNESS
 from mdlc_core.bsdf.textures import srgb_to_linear
 from mdlc_core.scene import Material, Texture
 
+from .report import Report
+
 MISSING_TEXTURE = np.array([1.0, 0.0, 1.0], np.float32)
 _SHADERS = {"BSDF_PRINCIPLED": "Base Color", "BSDF_DIFFUSE": "Color"}
 _LINEAR_SPACES = {"Linear Rec.709", "Non-Color", "Linear", "Raw", "Linear CIE-XYZ E",
@@ -38,22 +40,60 @@ def _linked_node(socket):
 
 
 class MaterialExporter:
-    """Builds the scene's material and texture tables, each datablock once."""
+    """The scene's material and texture tables, each datablock converted
+    once and kept between exports of one scene: `forget` marks edited
+    materials for conversion again (in place, keeping their ids), and a
+    material's warnings are replayed into each export that uses it."""
 
-    def __init__(self, scene, report):
-        self.scene = scene
-        self.report = report
-        self._materials = {}
+    def __init__(self):
+        self.materials = []  # mdlc_core Material, by global material id
+        self.textures = []  # mdlc_core Texture, by index
+        self.converted = 0  # conversions so far (for tests and statistics)
+        self._materials = {}  # original material pointer -> id
+        self._warnings = {}  # id -> warnings of its conversion
+        self._stale = set()  # ids to convert again when next used
         self._images = {}
+        self._used = set()
+        self.report = None
+
+    def begin(self, report):
+        """Start an export whose messages go to `report`."""
+        self.report = report
+        self._used = set()
+
+    def forget(self, materials=None):
+        """Convert these materials (original pointers) again when next used;
+        None: every material, and reload every image."""
+        if materials is None:
+            self._stale = set(self._materials.values())
+            self._images = {}
+        else:
+            self._stale |= {self._materials[k] for k in materials if k in self._materials}
 
     def material_id(self, mat) -> int:
         if mat is None:
             return -1
         key = mat.original.as_pointer() if mat.original else mat.as_pointer()
-        if key not in self._materials:
-            self._materials[key] = len(self.scene.materials)
-            self.scene.materials.append(self._convert(mat))
-        return self._materials[key]
+        index = self._materials.get(key)
+        if index is None or index in self._stale:
+            outer, self.report = self.report, Report()
+            try:
+                material = self._convert(mat)
+            finally:
+                warnings, self.report = self.report.warnings, outer
+            if index is None:
+                index = self._materials[key] = len(self.materials)
+                self.materials.append(material)
+            else:
+                self.materials[index] = material
+                self._stale.discard(index)
+            self._warnings[index] = warnings
+            self.converted += 1
+        if index not in self._used:
+            self._used.add(index)
+            for message in self._warnings[index]:
+                self.report.warn(message)
+        return index
 
     def _convert(self, mat) -> Material:
         fallback = Material(mat.name, np.array(mat.diffuse_color[:3], np.float32))
@@ -148,8 +188,8 @@ class MaterialExporter:
         pixels = image_pixels(image, self.report, f"Material '{mat.name}'")
         interpolation = "Closest" if node.interpolation == "Closest" else "Linear"
         name = image.name if image is not None else "(none)"
-        self._images[key] = len(self.scene.textures)
-        self.scene.textures.append(Texture(name, pixels, interpolation))
+        self._images[key] = len(self.textures)
+        self.textures.append(Texture(name, pixels, interpolation))
         return self._images[key]
 
 

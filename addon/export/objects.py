@@ -21,33 +21,71 @@ from .report import ExportError, Report
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
 
 
-class _MeshCache:
-    def __init__(self, scene: Scene):
-        self.scene = scene
-        self.index = {}
+class MeshCache:
+    """Each evaluated mesh exported once (keyed by the evaluated data's
+    pointer, or by object for curves, text and metaballs), kept between
+    exports of one scene: `forget` drops what an edited object produced.
+    Warnings of a mesh are replayed whenever an export uses it."""
 
-    def get(self, ob) -> int:
-        """Index of the object's evaluated mesh in scene.meshes (exported on
+    def __init__(self):
+        self.meshes = []  # mdlc_core Mesh, indexed by the cache's indices
+        self.index = {}  # key -> index into meshes, -1 without triangles
+        self.keys_of = {}  # original object pointer -> its keys
+        self.warnings = {}  # index -> warnings of that mesh
+        self.exported = 0  # meshes converted so far (for tests and statistics)
+
+    def get(self, ob, report) -> int:
+        """Index of the object's evaluated mesh in `meshes` (exported on
         first use), or -1 without triangles."""
         if ob.type == "MESH":
             key = ob.data.as_pointer()
             if key not in self.index:
-                self.index[key] = self._add(export_mesh(ob.data, ob.data.name))
-            return self.index[key]
-        key = ("to_mesh", ob.original.as_pointer(), _data_pointer(ob))
-        if key not in self.index:
-            me = ob.to_mesh()
-            try:
-                self.index[key] = self._add(export_mesh(me, ob.name) if me else None)
-            finally:
-                ob.to_mesh_clear()
-        return self.index[key]
+                self.index[key] = self._add(export_mesh(ob.data, ob.data.name), ob.name)
+        else:
+            key = ("to_mesh", ob.original.as_pointer(), _data_pointer(ob))
+            if key not in self.index:
+                me = ob.to_mesh()
+                try:
+                    self.index[key] = self._add(export_mesh(me, ob.name) if me else None,
+                                                ob.name)
+                finally:
+                    ob.to_mesh_clear()
+        self.keys_of.setdefault(ob.original.as_pointer(), set()).add(key)
+        index = self.index[key]
+        for message in self.warnings.get(index, ()):
+            report.warn(message)
+        return index
 
-    def _add(self, mesh) -> int:
+    def forget(self, objects):
+        """Drop the meshes of these original objects (pointers), whose
+        geometry changed; their entries stay in `meshes` unreferenced."""
+        for ob in objects:
+            for key in self.keys_of.pop(ob, ()):
+                self.index.pop(key, None)
+
+    def _add(self, mesh, name) -> int:
+        self.exported += 1
         if mesh is None or mesh.triangle_count == 0:
             return -1
-        self.scene.meshes.append(mesh)
-        return len(self.scene.meshes) - 1
+        self.meshes.append(mesh)
+        index = len(self.meshes) - 1
+        bad = ~np.isfinite(mesh.positions).all(axis=1)
+        if bad.any():
+            self.warnings[index] = [f"Object '{name}': {int(bad.sum())} vertices have NaN or "
+                                    "infinite coordinates; their triangles are skipped"]
+        return index
+
+
+class ExportCache:
+    """What one scene's exports share (viewport updates, persistent data):
+    meshes, materials and images, and the world. A fresh one exports
+    everything."""
+
+    def __init__(self):
+        self.meshes = MeshCache()
+        self.materials = MaterialExporter()
+        self.world = None  # (colour, texture, warnings) of the last world export
+        self.world_exports = 0
 
 
 def _data_pointer(ob) -> int:
@@ -64,53 +102,55 @@ def _slot_materials(ob, materials, mesh_index: int):
                     np.int32)
 
 
-def _check_mesh(mesh, name, report):
-    bad = ~np.isfinite(mesh.positions).all(axis=1)
-    if bad.any():
-        report.warn(f"Object '{name}': {int(bad.sum())} vertices have NaN or infinite "
-                    "coordinates; their triangles are skipped")
-
-
 def motion_blur(bscene, view_layer) -> bool:
     """Render > Motion Blur and the view layer's switch (Cycles needs both)."""
     return bool(bscene.render.use_motion_blur and getattr(view_layer, "use_motion_blur", True))
 
 
-def export_scene(depsgraph, timings: dict | None = None, engine=None):
+def export_scene(depsgraph, timings: dict | None = None, engine=None,
+                 cache: ExportCache | None = None, camera=None):
     """Returns (Scene, region, Report). Raises ExportError for scenes that
     cannot be rendered. With an engine and motion blur switched on, the
     scene is exported at the shutter's middle and what moves gets its
     transforms over the shutter (export/motion.py); the frame is restored
-    afterwards, whatever happens."""
+    afterwards, whatever happens. cache: an ExportCache whose meshes,
+    materials and world are reused (not with motion blur, whose keys read
+    other times); camera: a Camera to render instead of the scene's (the
+    viewport's view), with the whole frame as region."""
     bscene = depsgraph.scene
-    if engine is None or not motion_blur(bscene, depsgraph.view_layer):
-        return _export(depsgraph, timings, None)
+    if engine is None or camera is not None or not motion_blur(bscene, depsgraph.view_layer):
+        return _export(depsgraph, timings, None, cache or ExportCache(), camera)
     frame, subframe = bscene.frame_current, bscene.frame_subframe
     try:
         position = compat.motion_blur_position(bscene)
         if position != "CENTER":
             engine.frame_set(*motion.key_frame(frame, subframe,
                                                bscene.render.motion_blur_shutter, position, 0.0))
-        return _export(depsgraph, timings, (engine, frame, subframe))
+        return _export(depsgraph, timings, (engine, frame, subframe), ExportCache(), None)
     finally:
         engine.frame_set(frame, subframe)
 
 
-def _export(depsgraph, timings, blur):
+def _export(depsgraph, timings, blur, cache: ExportCache, view_camera):
     """export_scene at the depsgraph's current time; blur: (engine, frame,
     subframe) to sample motion over that frame's shutter, or None."""
     t0 = time.perf_counter()
     bscene = depsgraph.scene
     report = Report()
-    width, height = render_size(bscene)
-    camera = export_camera(bscene, bscene.camera, width, height)
-    # Evaluated camera transform (animation, constraints, parenting).
-    cam_eval = bscene.camera.evaluated_get(depsgraph)
-    camera.matrix = np.array(cam_eval.matrix_world, np.float64)
-    export_depth_of_field(camera, cam_eval, depsgraph, report)
+    if view_camera is None:
+        width, height = render_size(bscene)
+        camera = export_camera(bscene, bscene.camera, width, height)
+        # Evaluated camera transform (animation, constraints, parenting).
+        cam_eval = bscene.camera.evaluated_get(depsgraph)
+        camera.matrix = np.array(cam_eval.matrix_world, np.float64)
+        export_depth_of_field(camera, cam_eval, depsgraph, report)
+        region = border_region(bscene, width, height)
+    else:
+        camera = view_camera
+        region = (0, 0, camera.width, camera.height)
     scene = Scene(camera=camera, film_transparent=bool(bscene.render.film_transparent))
-    meshes = _MeshCache(scene)
-    materials = MaterialExporter(scene, report)
+    meshes, materials = cache.meshes, cache.materials
+    materials.begin(report)
     # Per (original object, evaluated data): mesh index, material ids and
     # flags, looked up once. Instances (duplis) of different objects can
     # share one temporary object, so inst.object's own address is no key.
@@ -127,10 +167,7 @@ def _export(depsgraph, timings, blur):
             info = shared.get(key)
             if info is None:
                 tm = time.perf_counter()
-                first = len(scene.meshes)
-                mesh_index = meshes.get(ob)
-                if len(scene.meshes) > first:
-                    _check_mesh(scene.meshes[mesh_index], ob.name, report)
+                mesh_index = meshes.get(ob, report)
                 t_mesh += time.perf_counter() - tm
                 deform = (blur is not None and mesh_index >= 0
                           and compat.object_motion(ob.original)[1]
@@ -172,7 +209,15 @@ def _export(depsgraph, timings, blur):
     if not scene.instances:
         raise ExportError("Nothing to render: the scene has no visible geometry "
                           "(check the objects' render visibility)")
-    scene.world_color, scene.world_texture = export_world(bscene, report)
+    if cache.world is None:
+        world_report = Report()
+        cache.world = (*export_world(bscene, world_report), world_report.warnings)
+        cache.world_exports += 1
+    scene.world_color, scene.world_texture, world_warnings = cache.world
+    for message in world_warnings:
+        report.warn(message)
+    scene.meshes = list(meshes.meshes)
+    scene.materials, scene.textures = list(materials.materials), list(materials.textures)
     emissive = any(np.any(m.emission > 0) for m in scene.materials)
     if not scene.lights and not emissive and not np.any(scene.world_color > 0):
         report.warn("The scene has no lights that emit: the image is black apart "
@@ -187,7 +232,7 @@ def _export(depsgraph, timings, blur):
     if timings is not None:
         timings.update(meshes=t_mesh, objects=t2 - t0 - t_mesh,
                        motion=time.perf_counter() - t2)
-    return scene, border_region(bscene, width, height), report
+    return scene, region, report
 
 
 def _check_unsupported(bscene, report, blur: bool):

@@ -91,6 +91,7 @@ class RenderOutput:
     shadow_rays: np.ndarray    # (H, W, 1) shadow rays traced for the pixel
     error_bound: np.ndarray    # (H, W, 1) bound of |error| / pixel luminance
     stats: RenderStats
+    written: np.ndarray | None = None  # (H, W) bool: pixels rendered so far
 
 
 #: The RenderOutput pass each of a BandResult's per-pixel arrays is part of.
@@ -120,7 +121,8 @@ class Film:
                            gather_points=np.zeros((h, w, 1), np.float32),
                            cut_size=np.zeros((h, w, 1), np.float32),
                            shadow_rays=np.zeros((h, w, 1), np.float32),
-                           error_bound=np.zeros((h, w, 1), np.float32), stats=stats)
+                           error_bound=np.zeros((h, w, 1), np.float32), stats=stats,
+                           written=np.zeros((h, w), bool))
         self.output = out
         self.flat = dict(rgb=out.combined[..., :3].reshape(-1, 3),
                          normal=out.normal.reshape(-1, 3),
@@ -129,6 +131,7 @@ class Film:
                          rays=out.shadow_rays.reshape(-1, 1), bound=out.error_bound.reshape(-1, 1))
         self.alpha = out.combined[..., 3].reshape(-1)
         self.depth = out.depth.reshape(-1)
+        self.written = out.written.reshape(-1)
         self.back = self.hits = 0
 
     def add(self, a: int, b: int, res: BandResult) -> None:
@@ -142,6 +145,7 @@ class Film:
         cover = cov if self.film_transparent else 1.0 - res.holdout[:, 0]
         self.alpha[sl] = np.round(cover, 6)  # weights sum to 1 only up to rounding
         self.depth[sl] = res.depth
+        self.written[sl] = True
         _count_nonfinite(self.stats, "combined", self.alpha[sl])
         _count_nonfinite(self.stats, "depth", self.depth[sl])
         stats = self.stats
