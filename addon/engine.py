@@ -14,7 +14,7 @@ from .export.camera import view_camera
 from .export.objects import motion_blur
 from .export.sync import SceneSync
 from .properties import PREVIEW
-from .viewport import ViewportSession
+from .viewport import LIVE, ViewportSession
 
 #: The outcome of the last render in this session, for scripts and the CLI:
 #: {'error': str or None, 'warnings': [...], 'stats': RenderStats or None,
@@ -93,10 +93,12 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
             return
         renderer.stats.seconds["export"] = time.perf_counter() - t0 - sum(
             renderer.stats.seconds.values())
-        self.update_memory_stats(_mib(renderer.prepared.nbytes()),
-                                 _mib(peak_resident_bytes()))
         x0, y0, x1, y1 = renderer.region()
-        # Blender's render result already covers just the border: (0, 0) is its corner.
+        self.update_memory_stats(memory_used=_mib(renderer.prepared.nbytes()),
+                                 memory_peak=_mib(peak_resident_bytes()))
+        # Blender's render result already covers just the border: (0, 0) is its
+        # corner. Every path out of here must end it: an open result crashes
+        # Blender's file output.
         result = self.begin_result(0, 0, x1 - x0, y1 - y0)
         last_update = [time.perf_counter()]
 
@@ -120,7 +122,13 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
             self.end_result(result, cancel=True)
             self._fail(f"MDLC failed: {type(e).__name__}: {e}")
             return
-        passes.write_passes(result, output, self._denoise(scene, output))
+        try:
+            passes.write_passes(result, output, self._denoise(scene, output))
+        except Exception as e:
+            traceback.print_exc()
+            self.end_result(result, cancel=True)
+            self._fail(f"MDLC could not write its passes: {type(e).__name__}: {e}")
+            return
         self.end_result(result)
         stats = output.stats
         last_render["stats"] = stats
@@ -229,8 +237,8 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
                 display = self.display = Display()
             display.upload(frame.pixels)
             display.draw(self, depsgraph.scene, region.width, region.height)
-        if session.busy:
-            self.tag_redraw()
+        if session.busy and not bpy.app.timers.is_registered(_redraw_rendered_views):
+            bpy.app.timers.register(_redraw_rendered_views, first_interval=REDRAW_EVERY)
 
     def __del__(self):
         session = getattr(self, "session", None)
@@ -265,6 +273,23 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
 
     def update_render_passes(self, scene=None, renderlayer=None):
         passes.register_passes(self, scene, renderlayer)
+
+
+REDRAW_EVERY = 0.1  # seconds between redraws while a viewport refines
+
+
+def _redraw_rendered_views():
+    """A timer: while a viewport session refines, redraw the 3D views in
+    Rendered shading so view_draw shows its newest image (the worker
+    cannot tag the engine, which Blender may free under it); stops when
+    no session is busy."""
+    if not any(s.busy for s in list(LIVE)):
+        return None
+    for window in bpy.context.window_manager.windows:
+        for area in window.screen.areas:
+            if area.type == "VIEW_3D" and area.spaces.active.shading.type == "RENDERED":
+                area.tag_redraw()
+    return REDRAW_EVERY
 
 
 def _view_key(region, view) -> tuple:

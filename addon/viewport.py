@@ -15,19 +15,48 @@ from __future__ import annotations
 import threading
 import time
 import traceback
+import weakref
 from dataclasses import dataclass, field, replace
 
 import mdlc_core
 import numpy as np
-from mdlc_core.renderer.prepared import STAGES
+from mdlc_core.renderer.prepared import STAGES, light_inputs
+from mdlc_core.settings import RenderSettings
 
 from . import denoise
 
 #: The passes of a job: (resolution divisor, eye samples, error ratio); None
-#: takes the job's own settings (the preview's). The coarse pass renders
-#: an eighth of the resolution with one eye sample: the showcase's first
-#: image takes about 0.25 s after preparation on two cores.
-LADDER = ((8, 1, 0.1), (1, None, None))
+#: takes the job's own settings (the preview's), a divisor of None
+#: coarse_divisor's. The coarse pass renders about COARSE_PIXELS pixels
+#: with one eye sample: on the showcase about 0.25 s on two cores.
+LADDER = ((None, 1, 0.1), (1, None, None))
+COARSE_PIXELS = 10000
+PUBLISH_EVERY = 0.25  # seconds between the partial images of a pass
+
+
+#: The coarse pass's light points when it must build them (after an edit):
+#: (light paths, area, sphere, sun, emission, world points), at most.
+COARSE_LIGHTS = (1000, 8, 4, 4, 64, 64)
+
+
+def coarse_lights(st: RenderSettings) -> RenderSettings:
+    """st with at most COARSE_LIGHTS light points and paths."""
+    paths, area, sphere, sun, emission, world = COARSE_LIGHTS
+    lights = st.lights
+    return replace(st, indirect=replace(st.indirect, paths=min(st.indirect.paths, paths)),
+                   lights=replace(lights, area=min(lights.area, area),
+                                  sphere=min(lights.sphere, sphere), sun=min(lights.sun, sun),
+                                  emission=min(lights.emission, emission),
+                                  world=min(lights.world, world)))
+
+
+def coarse_divisor(width: int, height: int) -> int:
+    """The coarse pass's resolution divisor: at least 4, and about
+    COARSE_PIXELS pixels."""
+    return max(4, int(np.ceil(np.sqrt(width * height / COARSE_PIXELS))))
+
+#: The sessions alive in this process (for scripts that time the viewport).
+LIVE = weakref.WeakSet()
 
 
 @dataclass
@@ -81,6 +110,7 @@ class ViewportSession:
         self.view = None  # the main thread's last view (matrices, size)
         self._thread = threading.Thread(target=self._run, name="MDLC viewport", daemon=True)
         self._thread.start()
+        LIVE.add(self)
 
     def submit(self, scene: mdlc_core.Scene, stale, settings: mdlc_core.RenderSettings,
                time_limit: float = 0.0, use_denoising: bool = False) -> int:
@@ -179,10 +209,21 @@ class ViewportSession:
                 raise _TimeUp()
             return False
 
+        # The coarse pass builds its own few light points when the lights
+        # must be built anyway; after a view move it reuses the last ones.
+        previous = self.renderer
+        with self._cond:
+            kept = previous is not None and not self._stale and light_inputs(
+                previous.settings) in (light_inputs(job.settings),
+                                       light_inputs(coarse_lights(job.settings)))
         for k, (divisor, spp, ratio) in enumerate(LADDER):
+            divisor = divisor or coarse_divisor(cam.width, cam.height)
             w, h = max(1, cam.width // divisor), max(1, cam.height // divisor)
             scene = replace(job.scene, camera=replace(cam, width=w, height=h))
             st = job.settings
+            if k == 0:
+                lit = previous.settings if kept else coarse_lights(st)
+                st = replace(st, lights=lit.lights, indirect=lit.indirect)
             st = replace(st, region=None, eye_samples=spp or st.eye_samples,
                          cut=replace(st.cut, error_ratio=ratio or st.cut.error_ratio))
             renderer = self._prepare(scene, st)
@@ -190,9 +231,13 @@ class ViewportSession:
                 return
             base = None if image is None else enlarge(image, w, h)
             label = f"pass {k + 1}/{len(LADDER)}"
+            shown = [time.perf_counter()]
 
-            def show(fraction, out, base=base, label=label):
-                pixels = out.combined if base is None else np.where(
+            def show(fraction, out, base=base, label=label, shown=shown):
+                if time.perf_counter() - shown[0] < PUBLISH_EVERY:
+                    return
+                shown[0] = time.perf_counter()
+                pixels = out.combined.copy() if base is None else np.where(
                     out.written[..., None], out.combined, base)
                 self._publish(job, pixels, False, f"{label}, {int(100 * fraction)}%")
 
@@ -207,5 +252,5 @@ class ViewportSession:
                 try:
                     image = denoise.denoise(out.combined, out.diffuse_color, out.normal)
                 except denoise.DenoiseError as e:
-                    self.error = f"{e}; the viewport is not denoised"
+                    print(f"MDLC viewport: {e}; the viewport is not denoised")
             self._publish(job, image, last, "done" if last else label)

@@ -15,7 +15,7 @@ import harness
 from addon.engine import preview_settings
 from addon.export.camera import export_camera, view_camera
 from addon.export.sync import SceneSync
-from addon.viewport import LADDER, ViewportSession
+from addon.viewport import ViewportSession, coarse_divisor
 from mdlc_core.camera.model import CameraModel
 
 W, H = 64, 36
@@ -167,7 +167,8 @@ def test_session_shows_a_coarse_pass_then_the_refined_image():
                 seen.append(frame)
             time.sleep(0.01)
         assert frame is not None and frame.done and session.error is None
-        assert seen[0].pixels.shape[:2] == (H // LADDER[0][0], W // LADDER[0][0])
+        d = coarse_divisor(W, H)
+        assert seen[0].pixels.shape[:2] == (H // d, W // d)
         assert frame.pixels.shape == (H, W, 4)
         expected = mdlc_core.Renderer(core, settings).render().combined
         np.testing.assert_array_equal(frame.pixels, expected)
@@ -195,7 +196,8 @@ def test_a_new_submit_cancels_the_stale_job_and_the_time_limit_keeps_the_image()
         limited = session.submit(core, (), settings, time_limit=1e-3)
         frame = session.wait(limited)
         assert frame.done and frame.status == "time limit reached"
-        assert frame.pixels.shape[:2] == (90 // LADDER[0][0], 160 // LADDER[0][0])
+        d = coarse_divisor(160, 90)
+        assert frame.pixels.shape[:2] == (90 // d, 160 // d)
     finally:
         session.stop()
     assert session.join(10.0)

@@ -8,10 +8,12 @@ Saves OUT_DIR/ui_<tab>.png for the Render, Material, Light, World and
 Camera tabs, then quits.
 """
 import os
-import subprocess
 import sys
 
 import bpy
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from lane_xwd import largest_area, shoot  # noqa: E402
 
 OUT = sys.argv[sys.argv.index("--") + 1]
 # (file name, Properties tab, object made active)
@@ -20,10 +22,7 @@ TABS = [("render", "RENDER", None), ("material", "MATERIAL", "Suzanne"),
 
 
 def properties_area():
-    window = bpy.context.window_manager.windows[0]
-    area = max((a for a in window.screen.areas if a.type == "PROPERTIES"),
-               key=lambda a: a.width * a.height)
-    return window, area
+    return largest_area("PROPERTIES")
 
 
 def show(tab, name):
@@ -39,16 +38,6 @@ def show(tab, name):
     area.tag_redraw()
 
 
-def shoot(path):
-    """The X screen through xwd (Blender's own screenshot reads black from
-    software OpenGL under Xvfb), cropped to the Properties editor."""
-    window, area = properties_area()
-    top = window.height - (area.y + area.height)
-    subprocess.run(f"xwd -root -silent | xwdtopnm 2>/dev/null | pnmcut -left {area.x} "
-                   f"-top {top} -width {area.width} -height {area.height} | pnmtopng > {path}",
-                   shell=True, check=True)
-
-
 queue = list(TABS)
 
 
@@ -62,7 +51,7 @@ def step():
         show(tab, ob)
         step.shown = name
         return 1.0
-    shoot(os.path.join(OUT, f"ui_{name}.png"))
+    shoot(os.path.join(OUT, f"ui_{name}.png"), "PROPERTIES")
     print("screenshot", name)
     queue.pop(0)
     return 0.2

@@ -34,7 +34,7 @@ lights (every light point, VPLs included, and the light tree). The
 camera and pixel filter are cheap and built every time."""
 
 
-def _light_inputs(settings: RenderSettings) -> tuple:
+def light_inputs(settings: RenderSettings) -> tuple:
     """The settings the light stage depends on: a change rebuilds it."""
     return (settings.lights, settings.indirect, settings.method, settings.exact_below,
             settings.tree_builder, settings.cut.representatives)
@@ -64,7 +64,7 @@ class PreparedScene:
         stale = set(STAGES) if previous is None or (
             scene.time_instants != previous.scene.time_instants) else set(changed)
         if stale & {"geometry", "materials"} or (
-                previous is not None and _light_inputs(settings) != _light_inputs(
+                previous is not None and light_inputs(settings) != light_inputs(
                     previous.settings)):
             stale.add("lights")
         self.rebuilt = frozenset(stale)
