@@ -237,6 +237,7 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
                 display = self.display = Display()
             display.upload(frame.pixels)
             display.draw(self, depsgraph.scene, region.width, region.height)
+            session.drawn = frame
         if session.busy and not bpy.app.timers.is_registered(_redraw_rendered_views):
             bpy.app.timers.register(_redraw_rendered_views, first_interval=REDRAW_EVERY)
 
@@ -275,21 +276,22 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
         passes.register_passes(self, scene, renderlayer)
 
 
-REDRAW_EVERY = 0.1  # seconds between redraws while a viewport refines
+REDRAW_EVERY = 0.05  # seconds between checks for a new viewport image
 
 
 def _redraw_rendered_views():
-    """A timer: while a viewport session refines, redraw the 3D views in
-    Rendered shading so view_draw shows its newest image (the worker
-    cannot tag the engine, which Blender may free under it); stops when
-    no session is busy."""
-    if not any(s.busy for s in list(LIVE)):
-        return None
-    for window in bpy.context.window_manager.windows:
-        for area in window.screen.areas:
-            if area.type == "VIEW_3D" and area.spaces.active.shading.type == "RENDERED":
-                area.tag_redraw()
-    return REDRAW_EVERY
+    """A timer: when a viewport session has an image it has not drawn, redraw
+    the 3D views in Rendered shading so view_draw shows it (the worker
+    cannot tag the engine, which Blender may free under it). Drawing only
+    new images keeps software OpenGL from taking the render's cores. Stops
+    when no session is busy."""
+    sessions = list(LIVE)
+    if any(s.frame is not None and s.frame is not s.drawn for s in sessions):
+        for window in bpy.context.window_manager.windows:
+            for area in window.screen.areas:
+                if area.type == "VIEW_3D" and area.spaces.active.shading.type == "RENDERED":
+                    area.tag_redraw()
+    return REDRAW_EVERY if any(s.busy for s in sessions) else None
 
 
 def _view_key(region, view) -> tuple:

@@ -31,7 +31,7 @@ from . import denoise
 #: with one eye sample: on the showcase about 0.25 s on two cores.
 LADDER = ((None, 1, 0.1), (1, None, None))
 COARSE_PIXELS = 10000
-PUBLISH_EVERY = 0.25  # seconds between the partial images of a pass
+PUBLISH_EVERY = 0.5  # seconds between the partial images of a pass
 
 
 #: The coarse pass's light points when it must build them (after an edit):
@@ -108,6 +108,7 @@ class ViewportSession:
         self.scene: mdlc_core.Scene | None = None  # what the main thread submitted last
         self.sync = None  # the main thread's SceneSync (export/sync.py)
         self.view = None  # the main thread's last view (matrices, size)
+        self.drawn: Frame | None = None  # the frame view_draw showed last
         self._thread = threading.Thread(target=self._run, name="MDLC viewport", daemon=True)
         self._thread.start()
         LIVE.add(self)

@@ -10,7 +10,9 @@
 # relative difference); check the panels MDLC opens and a motion-blurred render
 # (tools/lane_checks.py);
 # check the exit codes of a scene without a camera and one with nothing to render;
-# save screenshots of the Render, Material, Light, World and Camera tabs into docs/images.
+# save screenshots of the Render, Material, Light, World and Camera tabs into docs/images;
+# time the rendered viewport and material previews (tools/lane_viewport.py) into
+# docs/viewport.md with its screenshots.
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 set -euo pipefail
 ROOT="${MDLC_BLENDER_ROOT:-$(dirname "$REPO")/.cache/debian13-blender}"
@@ -35,7 +37,7 @@ rm -rf "$ROOT$LANE" && mkdir -p "$ROOT$LANE/out"
 python "$REPO/tools/build_extension.py" --platforms linux-x64 --python 3.13 \
     --output-dir "$(dirname "$ROOT")/mdlc-dist" | tail -1
 cp "$(dirname "$ROOT")/mdlc-dist/mdlc-0.1.0.zip" "$ROOT$LANE/mdlc.zip"
-cp -r "$REPO/scenes" "$REPO/tools/lane_checks.py" "$REPO/tools/lane_screenshots.py" "$ROOT$LANE/"
+cp -r "$REPO/scenes" "$REPO"/tools/lane_*.py "$ROOT$LANE/"
 in_root() {
     chroot "$ROOT" env HOME="$LANE" BLENDER_USER_RESOURCES="$LANE/user" "$@"
 }
@@ -72,4 +74,14 @@ for tab in render material light world camera; do
     cp "$ROOT$LANE/shots/ui_$tab.png" "$REPO/docs/images/ui_$tab.png"
 done
 echo "screenshots: docs/images/ui_{render,material,light,world,camera}.png"
+# The rendered viewport and material previews, timed, into docs/viewport.md.
+in_root xvfb-run -s "-screen 0 1280x720x24" blender "$LANE/showcase.blend" \
+    --python "$LANE/lane_viewport.py" -- "$LANE/viewport" > "$ROOT$LANE/viewport.log" 2>&1
+grep "^RESULT" "$ROOT$LANE/viewport.log"
+(echo "$version"; cat "$ROOT$LANE/viewport.log") > "$ROOT$LANE/viewport_results.log"
+for shot in viewport_first viewport_refined preview_diffuse preview_metal preview_glass; do
+    cp "$ROOT$LANE/viewport/$shot.png" "$REPO/docs/images/$shot.png"
+done
+python "$REPO/tools/viewport_doc.py" "$ROOT$LANE/viewport_results.log" > /dev/null
+echo "viewport: docs/viewport.md"
 echo "blender lane passed in $(( $(date +%s) - t0 )) s"

@@ -3,8 +3,9 @@
 # docs/benchmarks.md and docs/mdlc.md (tools/benchmarks.sh), docs/speed_accuracy.md
 # (tools/speed_accuracy.sh), docs/defaults.md (tools/defaults_sweep.sh),
 # docs/motion_blur.md (tools/motion_blur.sh),
-# docs/validation.md (tools/validate_cycles.py), with their images. Each header
-# names the commit it was measured at.   tools/docs.sh
+# docs/validation.md (tools/validate_cycles.py), docs/viewport.md and the
+# Properties screenshots (tools/blender_lane.sh, real Blender), with their
+# images. Each header names the commit it was measured at.   tools/docs.sh
 set -e
 HERE="$(dirname "${BASH_SOURCE[0]}")"
 "$HERE/benchmarks.sh"
@@ -13,3 +14,4 @@ HERE="$(dirname "${BASH_SOURCE[0]}")"
 "$HERE/motion_blur.sh"
 source "$HERE/env.sh"
 python "$HERE/validate_cycles.py"
+"$HERE/blender_lane.sh"

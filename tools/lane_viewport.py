@@ -123,7 +123,12 @@ def step():
             return POLL
         report(f"viewport: restart after a material edit {now - st['t']:.2f} s")
         area, space = view()
-        space.shading.type = "SOLID"
+        space.shading.type = "SOLID"  # frees the viewport's engine, which stops its session
+        st["step"] = "stopped"
+        return POLL
+    if st["step"] == "stopped":
+        if any(not s.join(0) for s in list(addon_module("viewport").LIVE)):
+            return POLL
         final_render_at_preview_settings(*st["size"], st["refined"])
         st.update(step="previews", queue=make_preview_materials())
         return 0.5
