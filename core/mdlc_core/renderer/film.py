@@ -159,11 +159,15 @@ class Film:
         self.back += res.back
         self.hits += res.hits
 
-    def finish(self, tracer: Tracer) -> None:
+    def finish(self, tracer: Tracer, rays_before: int = 0,
+               seconds_before: dict | None = None) -> None:
         """The counts known once every band is in: the shadow rays traced and
-        the time inside Embree, the peak memory, and whether the camera saw
-        mostly back faces (inside an object)."""
-        self.stats.shadow_rays = tracer.shadow_rays
-        self.stats.ray_seconds = dict(tracer.seconds)
+        the time inside Embree (beyond the tracer's counts before this
+        render: rays_before, seconds_before), the peak memory, and whether
+        the camera saw mostly back faces (inside an object)."""
+        before = seconds_before or {}
+        self.stats.shadow_rays = tracer.shadow_rays - rays_before
+        self.stats.ray_seconds = {k: v - before.get(k, 0.0) if k != "light" else v
+                                  for k, v in tracer.seconds.items()}
         self.stats.peak_memory = peak_resident_bytes()
         self.stats.camera_inside = self.hits > 0 and self.back > 0.95 * self.stats.eye_rays

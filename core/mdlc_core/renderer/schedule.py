@@ -95,7 +95,12 @@ class Renderer:
         t0 = time.perf_counter()
         x0, y0, x1, y1 = self.region()
         w, h = x1 - x0, y1 - y0
-        film = Film(w, h, self.stats, self.scene.film_transparent)
+        # A prepared scene may render more than once: count this render only.
+        st = self.stats
+        st.pixels = st.gather_points = st.eye_rays = st.cut_pairs = st.max_cut = 0
+        st.core_seconds, st.nonfinite = {}, {}
+        traced = (self.tracer.shadow_rays, dict(self.tracer.seconds))
+        film = Film(w, h, st, self.scene.film_transparent)
         out = film.output
         bands = self._bands(w * h)
 
@@ -123,7 +128,7 @@ class Renderer:
                 raise Cancelled()
             if on_band is not None:
                 on_band(done / max(1, w * h), out)
-        film.finish(self.tracer)
+        film.finish(self.tracer, *traced)
         self.stats.seconds["shade"] = time.perf_counter() - t0
         return out
 
