@@ -56,6 +56,8 @@ class Instance:
     mesh_motion: (T,) the mesh (index into Scene.meshes) at each instant, for
     a deforming mesh (same triangles, moved vertices); None if it does not
     deform (then `mesh` holds always).
+    lightgroup: the light group (Scene.light_groups) its emission counts in;
+    "" for none.
     """
     mesh: int
     matrix: np.ndarray
@@ -67,6 +69,7 @@ class Instance:
     shadow_terminator: float = 0.1
     motion: np.ndarray | None = None
     mesh_motion: np.ndarray | None = None
+    lightgroup: str = ""
 
 
 @dataclass
@@ -128,6 +131,8 @@ class Light:
     visible_camera: eye rays see the light's shape (area, sphere).
     soft_falloff: Cycles' `use_soft_falloff` for POINT/SPOT with a radius.
     motion: (T, 4, 4) light-to-world at each time instant, None if static.
+    lightgroup: the light group (Scene.light_groups) its light counts in,
+    direct and indirect; "" for none.
     """
     name: str
     kind: str
@@ -146,6 +151,7 @@ class Light:
     visible_camera: bool = True
     soft_falloff: bool = True
     motion: np.ndarray | None = None
+    lightgroup: str = ""
 
 
 @dataclass
@@ -216,6 +222,16 @@ class Scene:
     """T: the shutter is discretised into T instants; eye samples are
     spread over them, and whatever has `motion` takes its instant's
     transform. 1 for a still frame."""
+    light_groups: list[str] = field(default_factory=list)
+    """Names of the light groups whose contributions are rendered apart
+    (RenderOutput.light_groups, in this order): the light of each light,
+    emissive instance and the world, direct and indirect, seen directly
+    or lit by, counts in its own group (`lightgroup`) if that is listed."""
+    world_lightgroup: str = ""
+
+    def group_index(self, name: str) -> int:
+        """Index of a light group in light_groups, -1 for none or unlisted."""
+        return self.light_groups.index(name) if name and name in self.light_groups else -1
 
     @property
     def triangle_count(self) -> int:

@@ -26,7 +26,7 @@ from ..trace.tracer import surface_steps
 # in two cache lines), columns:
 L_POSITION, L_NORMAL, L_FALLOFF, L_MIN_D2, L_SPREAD_TAN, L_SPREAD_NORM = 0, 3, 6, 7, 8, 9
 L_SPOT_COS, L_SPOT_SMOOTH, L_KIND, L_TIME = 10, 11, 12, 13
-LightArrays = namedtuple("LightArrays", ["point", "spot_to_local", "intensity"])
+LightArrays = namedtuple("LightArrays", ["point", "spot_to_local", "intensity", "group"])
 # Light-tree nodes: one row of `node` per node (what a pair bound reads),
 # columns:
 N_CENTRE, N_HALF, N_INTENSITY, N_FALLOFF, N_CLAMP, N_CONE_HALF = 0, 3, 6, 9, 10, 11
@@ -51,7 +51,7 @@ def _i(x):
 
 def light_arrays(lights: LightPoints) -> LightArrays:
     """point (M, 16) float64 with the L_* columns (kind and time as floats),
-    spot_to_local (M, 3, 3), intensity (M, 3)."""
+    spot_to_local (M, 3, 3), intensity (M, 3), group (M,) light groups."""
     point = np.zeros((len(lights), 16))
     point[:, L_POSITION:L_POSITION + 3] = lights.position
     point[:, L_NORMAL:L_NORMAL + 3] = lights.normal
@@ -63,7 +63,7 @@ def light_arrays(lights: LightPoints) -> LightArrays:
     point[:, L_SPOT_SMOOTH] = lights.spot_smooth
     point[:, L_KIND] = lights.kind
     point[:, L_TIME] = lights.time
-    return LightArrays(point, _f(lights.spot_to_local), _f(lights.intensity))
+    return LightArrays(point, _f(lights.spot_to_local), _f(lights.intensity), _i(lights.group))
 
 
 @jit

@@ -47,9 +47,12 @@ def _block_rays(gp, lp, lobes, a, b, u, origin, direction, tmax, time, pair):
 
 
 @jit
-def _block_sum(coefficient, intensity, a, b, u, occluded, pair, n, out, rays):
+def _block_sum(coefficient, intensity, group, a, b, u, occluded, pair, n, out, rays,
+               out_groups):
     """out[j] += sum over visible lights i and lobes l of coefficient[j, l]
-    x intensity[i] x u[pair (j, i), l]; rays[j] counts the shadow rays."""
+    x intensity[i] x u[pair (j, i), l], and the same into out_groups[j,
+    group[i]] when there are groups; rays[j] counts the shadow rays."""
+    split = out_groups.shape[0] > 0
     m = len(intensity)
     for r in range(n):
         k = pair[r]
@@ -59,23 +62,29 @@ def _block_sum(coefficient, intensity, a, b, u, occluded, pair, n, out, rays):
     for j in range(a, b):
         for i in range(m):
             k = (j - a) * m + i
+            g = group[i] if split else -1
             for lobe in range(u.shape[1]):
                 if u[k, lobe] > 0.0:
                     for c in range(3):
-                        out[j, c] += coefficient[j, lobe, c] * intensity[i, c] * u[k, lobe]
+                        value = coefficient[j, lobe, c] * intensity[i, c] * u[k, lobe]
+                        out[j, c] += value
+                        if g >= 0:
+                            out_groups[j, g, c] += value
 
 
-def shade_exact(points: ShadingPoints, lp: LightArrays,
-                tracer: Tracer) -> tuple[np.ndarray, np.ndarray]:
+def shade_exact(points: ShadingPoints, lp: LightArrays, tracer: Tracer,
+                light_groups: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """Radiance (P, 3) reaching the eye from the gather points through every
-    light point of lp (cuts/arrays.light_arrays), and the shadow rays traced
+    light point of lp (cuts/arrays.light_arrays), the shadow rays traced
     for each (P,), in blocks of about PAIRS_PER_BLOCK pairs (one Embree
-    batch each)."""
+    batch each), and with light_groups > 0 the radiance of each group
+    (P, light_groups, 3) (else None)."""
     n, m = len(points), len(lp.point)
     out = np.zeros((n, 3))
     rays = np.zeros(n, np.int64)
+    out_groups = np.zeros((n if light_groups else 0, max(1, light_groups), 3))
     if n == 0 or m == 0:
-        return out, rays
+        return out, rays, out_groups if light_groups else None
     gp = gather_points(points)
     coefficient = np.ascontiguousarray(points.coefficient, np.float64)
     block = max(1, PAIRS_PER_BLOCK // m)
@@ -87,5 +96,6 @@ def shade_exact(points: ShadingPoints, lp: LightArrays,
         b = min(n, a + block)
         k = _block_rays(gp, lp, points.lobes, a, b, u, origin, direction, tmax, time, pair)
         occluded = tracer.occluded(origin[:k], direction[:k], tmax[:k], time[:k])
-        _block_sum(coefficient, lp.intensity, a, b, u, occluded, pair, k, out, rays)
-    return out, rays
+        _block_sum(coefficient, lp.intensity, lp.group, a, b, u, occluded, pair, k, out, rays,
+                   out_groups)
+    return out, rays, out_groups if light_groups else None

@@ -49,10 +49,10 @@ IN_HEAP, IN_FLIGHT = 1, 2  # record flags
 
 CutConfig = namedtuple("CutConfig", [
     "error_ratio", "floor", "pixel_pairs", "max_cut", "roots", "luminance", "light_sets",
-    "gather_sets", "pending", "splits"])
+    "gather_sets", "pending", "splits", "groups"])
 CutState = namedtuple("CutState", [
     # per group
-    "total", "cut", "rays", "error",
+    "total", "cut", "rays", "error", "group_total",
     # per window slot
     "group", "pending", "heap_len", "free_len", "fresh",
     # per slot region (slot x cap)
@@ -67,21 +67,26 @@ CutState = namedtuple("CutState", [
 class CutResult:
     """Per group (G,): radiance (G, 3); cut_size, pairs in its cut;
     error_bound, the sum of the bounds of its inexact pairs (an upper bound
-    of |radiance - exact| in luminance); shadow_rays traced for it."""
+    of |radiance - exact| in luminance); shadow_rays traced for it;
+    light_groups (G, K, 3) the part of radiance of each of K light groups
+    (each pair's estimate counts in its representative's group), None
+    without groups."""
     radiance: np.ndarray
     cut_size: np.ndarray
     error_bound: np.ndarray
     shadow_rays: np.ndarray
+    light_groups: np.ndarray | None = None
 
 
-def new_state(groups: int, window: int, cap: int, lobes: int, roots: int) -> CutState:
+def new_state(groups: int, window: int, cap: int, lobes: int, roots: int,
+              light_groups: int = 0) -> CutState:
     """Zeroed state for `groups` groups refined `window` at a time, each in
     a region of `cap` records and heap slots, with room for every shadow
-    ray a step can queue."""
+    ray a step can queue, and per group the radiance of each light group."""
     rays = window * (PENDING + roots + 1)
     return CutState(
         np.zeros((groups, 3)), np.zeros(groups, np.int64), np.zeros(groups, np.int64),
-        np.zeros(groups),
+        np.zeros(groups), np.zeros((groups if light_groups else 0, max(1, light_groups), 3)),
         np.full(window, -1, np.int64), np.zeros(window, np.int64), np.zeros(window, np.int64),
         np.zeros(window, np.int64), np.zeros(window, np.int64),
         np.zeros(window * cap), np.zeros(window * cap, np.int32),
@@ -140,13 +145,18 @@ def _heap_pop(hb, hr, base, n):
 
 
 @inline
-def _add_contribution(total, g, gt, a, lt, b, u, sign):
-    """total[g] += sign x sum over lobes of strength_a,l x I_b x u_l."""
+def _add_contribution(st, cfg, lp, g, gt, a, lt, b, u, sign):
+    """total[g] += sign x sum over lobes of strength_a,l x I_b x u_l, and
+    the same to the light group of the pair's light representative."""
+    k = lp.group[_light_rep(lt, cfg, g, b)] if cfg.groups > 0 else -1
     for c in range(3):
         s = 0.0
         for lobe in range(gt.lobes):
             s += gt.strength[a, lobe, c] * u[lobe]
-        total[g, c] += sign * s * lt.node[b, N_INTENSITY + c]
+        value = sign * s * lt.node[b, N_INTENSITY + c]
+        st.total[g, c] += value
+        if k >= 0:
+            st.group_total[g, k, c] += value
 
 
 @inline
@@ -254,7 +264,7 @@ def _start(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
             continue
         rec = _alloc(st, s, cap)
         nray = _evaluate(gp, gt, lp, lt, cfg, st, s, g, a, b, rec, nray)
-        _add_contribution(st.total, g, gt, a, lt, b, st.rec_u[rec], 1.0)
+        _add_contribution(st, cfg, lp, g, gt, a, lt, b, st.rec_u[rec], 1.0)
         st.cut[g] += 1
         _place(gt, lt, st, s, cap, rec)
     return nray
@@ -271,7 +281,7 @@ def _split(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
     on_gather = gt.left[a] >= 0 and (lt.child[b, 0] < 0 or gather_is_wider(gt, a, lt, b))
     light = _light_rep(lt, cfg, g, b)
     u = st.rec_u[rec]
-    _add_contribution(st.total, g, gt, a, lt, b, u, -1.0)
+    _add_contribution(st, cfg, lp, g, gt, a, lt, b, u, -1.0)
     if on_gather:
         first, second = gt.left[a], gt.right[a]
         j = _gather_rep(gt, cfg, g, a, light)
@@ -285,10 +295,10 @@ def _split(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
     st.rec_gather[rec] = ka  # the kept child carries u (and a shadow ray in flight) on
     st.rec_light[rec] = kb
     st.rec_flags[rec] = st.rec_flags[rec] & IN_FLIGHT
-    _add_contribution(st.total, g, gt, ka, lt, kb, u, 1.0)
+    _add_contribution(st, cfg, lp, g, gt, ka, lt, kb, u, 1.0)
     other = _alloc(st, s, cap)
     nray = _evaluate(gp, gt, lp, lt, cfg, st, s, g, na, nb, other, nray)
-    _add_contribution(st.total, g, gt, na, lt, nb, st.rec_u[other], 1.0)
+    _add_contribution(st, cfg, lp, g, gt, na, lt, nb, st.rec_u[other], 1.0)
     st.cut[g] += 1
     for r in range(2):  # one loop, not two inlined copies of the bound (compile time)
         _place(gt, lt, st, s, cap, rec if r == 0 else other)
@@ -319,7 +329,7 @@ def refine_step(gp, gt, lp, lt, cfg, st, occluded, nprev, cap):
         g = st.group[s]
         if occluded[r]:
             u = st.rec_u[rec]
-            _add_contribution(st.total, g, gt, st.rec_gather[rec], lt, st.rec_light[rec], u,
+            _add_contribution(st, cfg, lp, g, gt, st.rec_gather[rec], lt, st.rec_light[rec], u,
                               -1.0)
             u[:] = 0.0
         if st.rec_flags[rec] == 0:  # exact, out of the heap: done with
@@ -351,7 +361,8 @@ def refine_step(gp, gt, lp, lt, cfg, st, occluded, nprev, cap):
 
 def shade_cuts(points: ShadingPoints, gather: GatherTree, floor: np.ndarray,
                lights: LightArrays, tree: LightNodes, tracer: Tracer, settings: CutSettings,
-               roots: np.ndarray, pixel_pairs: float | None = None) -> CutResult:
+               roots: np.ndarray, pixel_pairs: float | None = None,
+               light_groups: int = 0) -> CutResult:
     """Radiance reaching the eye through each group of gather points, by a
     cut through the product of its gather tree and the light tree (tree:
     the light tree's LightNodes, lights: its light points' LightArrays).
@@ -360,17 +371,18 @@ def shade_cuts(points: ShadingPoints, gather: GatherTree, floor: np.ndarray,
     units (the sum of its S_j x settings.floor). Pairs may keep a bound of
     error_ratio x the group's estimate, times min(1, sqrt(pixel_pairs /
     cut size)) when pixel_pairs is given (MDLC). roots (G, K), padded with
-    -1, are the light-tree roots each group's cut starts from."""
+    -1, are the light-tree roots each group's cut starts from; light_groups:
+    the number of light groups to split the radiance into (lights.group)."""
     groups = gather.groups
     gt = gather_nodes(gather)
     cap = settings.max_cut + roots.shape[1] + 1
     window = int(min(max(groups, 1), WINDOW, max(16, WINDOW_BYTES // (cap * (33 + 8 * gt.lobes)))))
-    st = new_state(groups, window, cap, gt.lobes, roots.shape[1])
+    st = new_state(groups, window, cap, gt.lobes, roots.shape[1], light_groups)
     cfg = CutConfig(float(settings.error_ratio), np.ascontiguousarray(floor, np.float64),
                     float(pixel_pairs or 0.0), int(max(1, settings.max_cut)),
                     np.ascontiguousarray(roots, np.int64), LUMINANCE,
                     np.ascontiguousarray(gt.rep_set % tree.rep.shape[1], np.int64),
-                    int(gt.rep.shape[0]), PENDING, SPLITS)
+                    int(gt.rep.shape[0]), PENDING, SPLITS, int(light_groups))
     gp = gather_points(points)
     occluded = np.zeros(0, np.bool_)
     n = 0
@@ -381,17 +393,19 @@ def shade_cuts(points: ShadingPoints, gather: GatherTree, floor: np.ndarray,
         if n:
             occluded = tracer.occluded(st.ray_origin[:n], st.ray_direction[:n], st.ray_tmax[:n],
                                        st.ray_time[:n])
-    return CutResult(st.total, st.cut, st.error, st.rays)
+    return CutResult(st.total, st.cut, st.error, st.rays,
+                     st.group_total if light_groups else None)
 
 
 def shade_lightcuts(points: ShadingPoints, floor: np.ndarray, lights: LightArrays,
                     tree: LightNodes, light_tree: LightTree, tracer: Tracer,
-                    settings: CutSettings) -> CutResult:
+                    settings: CutSettings, light_groups: int = 0) -> CutResult:
     """Lightcuts (2005): one cut through the light tree per gather point
     (results per point), from the trees of light points that exist at the
     point's time instant; floor (P,) as for shade_cuts."""
     return shade_cuts(points, point_trees(points), floor, lights, tree, tracer, settings,
-                      roots_at(light_tree, tree.new_id[light_tree.roots], points.time))
+                      roots_at(light_tree, tree.new_id[light_tree.roots], points.time),
+                      light_groups=light_groups)
 
 
 def roots_at(tree: LightTree, roots: np.ndarray, time: np.ndarray) -> np.ndarray:

@@ -40,7 +40,8 @@ class EyeSamples:
     geometric_normal (facing the eye), albedo (the diffuse lobe's
     reflectance), specular_f0, specular_white, alpha (the specular lobe's
     weights and GGX roughness, bsdf.materials.SurfaceLobes), emission (radiance the
-    surface emits towards the eye), depth (view-axis distance), holdout (bool),
+    surface emits towards the eye) and emission_group (its light group, -1:
+    none), depth (view-axis distance), holdout (bool),
     terminator and terminator_cutoff (the shadow-terminator offset of the
     hit, trace.shadow.terminator_offsets, and its object's cutoff, 0: off).
     Rays that met mirrors or glass continue: origin, direction, t, hit and
@@ -65,6 +66,7 @@ class EyeSamples:
     specular_white: np.ndarray
     alpha: np.ndarray
     emission: np.ndarray
+    emission_group: np.ndarray
     depth: np.ndarray
     holdout: np.ndarray
     backface: np.ndarray
@@ -191,7 +193,7 @@ def trace_eye_samples(camera: CameraModel, geometry: Geometry, materials: Materi
                       covered=covered, origin=o, direction=d, t=np.where(hit, t, np.inf), throughput=throughput,
                       position=f.position, normal=f.normal, geometric_normal=f.gnormal,
                       albedo=f.albedo, specular_f0=f.f0, specular_white=f.white, alpha=f.alpha,
-                      emission=f.emission, depth=depth, holdout=holdout, backface=backface,
+                      emission=f.emission, emission_group=f.emission_group, depth=depth, holdout=holdout, backface=backface,
                       pass_normal=first_normal, pass_albedo=first_albedo,
                       terminator=f.terminator, terminator_cutoff=f.cutoff)
 
@@ -209,6 +211,7 @@ class _Hits:
         self.white = np.zeros(n)
         self.alpha = np.ones(n)
         self.emission = np.zeros((n, 3))
+        self.emission_group = np.full(n, -1, np.int32)
         self.material = np.full(n, -1, np.int64)
         self.back = np.zeros(n, bool)
         self.terminator = np.zeros((n, 3))
@@ -227,6 +230,7 @@ class _Hits:
             lobes.diffuse, lobes.f0, lobes.white, lobes.alpha)
         self.base[rows] = materials.albedo(sh.material, sh.uv)
         self.emission[rows] = materials.emitted(sh.material)
+        self.emission_group[rows] = geometry.tri_group[tri]
         self.material[rows] = sh.material
         self.back[rows] = sh.back
         cutoff = geometry.tri_terminator[tri].astype(np.float64)
@@ -288,6 +292,7 @@ def _follow_specular(geometry, materials, tracer, f: _Hits, o, d, t, hit, throug
         hit[rows] = tri2 >= 0
         t[rows] = t2
         f.albedo[rows] = f.f0[rows] = f.emission[rows] = 0.0
+        f.emission_group[rows] = -1
         f.white[rows] = 0.0
         f.material[rows] = -1
         ok = tri2 >= 0

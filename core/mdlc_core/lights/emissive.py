@@ -24,7 +24,8 @@ EMISSIVE_SOURCE = -1  # LightPoints.source of points from emissive surfaces
 
 def emissive_light_points(geometry: Geometry, materials: MaterialTable, count: int,
                           seed: int = 0) -> LightPoints:
-    """Light points (2 x count) for every emissive triangle, or none."""
+    """Light points (2 x count) for every emissive triangle, or none; each
+    in its triangle's light group."""
     if len(geometry.triangles) == 0 or count <= 0:
         return LightPoints.concatenate([])
     radiance = materials.emitted(geometry.tri_material)
@@ -53,5 +54,6 @@ def emissive_light_points(geometry: Geometry, materials: MaterialTable, count: i
     steps = surface_steps(pos, normal)
     return LightPoints.concatenate([
         make_points(ORIENTED, pos + sign * steps, sign * normal, intensity, EMISSIVE_SOURCE,
-                    time=geometry.tri_time[tris[k]])  # a moving emitter's copy at its instant
+                    time=geometry.tri_time[tris[k]],  # a moving emitter's copy at its instant
+                    group=geometry.tri_group[tris[k]])
         for sign in (1.0, -1.0)])

@@ -23,7 +23,7 @@ RECTANGLE, ELLIPSE, SPHERE = 0, 1, 2
 
 Shapes = namedtuple("Shapes", [
     "kind", "centre", "normal", "u_axis", "v_axis", "radius", "radiance", "spread_tan",
-    "spread_norm", "spot_cos_half", "spot_smooth", "spot_to_local"])
+    "spread_norm", "spot_cos_half", "spot_smooth", "spot_to_local", "group"])
 
 
 def _radiance(light: Light) -> np.ndarray:
@@ -33,12 +33,13 @@ def _radiance(light: Light) -> np.ndarray:
     return rgb / np.pi
 
 
-def visible_shapes(lights: list[Light]) -> Shapes:
+def visible_shapes(lights: list[Light], groups: np.ndarray | None = None) -> Shapes:
     """The table of camera-visible light shapes: area lights and point or
     spot lights with a radius. u_axis, v_axis map a point's offset from the
-    centre to the shape's unit coordinates (|u|, |v| <= 1/2 inside)."""
+    centre to the shape's unit coordinates (|u|, |v| <= 1/2 inside); group:
+    each shape's light group (groups[light], -1 without)."""
     rows = []
-    for light in lights:
+    for index, light in enumerate(lights):
         if not light.visible_camera or light.kind == "SUN":
             continue
         m = np.asarray(light.matrix, np.float64)
@@ -60,17 +61,20 @@ def visible_shapes(lights: list[Light]) -> Shapes:
                 to_local = np.linalg.inv(m[:3, :3])
         else:
             continue
+        group = -1 if groups is None else int(groups[index])
         rows.append((kind, centre, normal, u, v, radius, _radiance(light), *spread, *spot,
-                     to_local))
+                     to_local, group))
     if not rows:
         return Shapes(np.zeros(0, np.int64), *(np.zeros((0, 3)),) * 4, np.zeros(0),
-                      np.zeros((0, 3)), *(np.zeros(0),) * 4, np.zeros((0, 3, 3)))
+                      np.zeros((0, 3)), *(np.zeros(0),) * 4, np.zeros((0, 3, 3)),
+                      np.zeros(0, np.int64))
     cols = list(zip(*rows))
-    return Shapes(np.array(cols[0], np.int64), *(np.array(c, np.float64) for c in cols[1:]))
+    return Shapes(np.array(cols[0], np.int64), *(np.array(c, np.float64) for c in cols[1:-1]),
+                  np.array(cols[-1], np.int64))
 
 
 @jit
-def _nearest_shapes(sh, origin, direction, t_surface, out):
+def _nearest_shapes(sh, origin, direction, t_surface, out, which):
     for r in range(len(origin)):
         ox, oy, oz = origin[r, 0], origin[r, 1], origin[r, 2]
         dx, dy, dz = direction[r, 0], direction[r, 1], direction[r, 2]
@@ -112,17 +116,22 @@ def _nearest_shapes(sh, origin, direction, t_surface, out):
                     continue
                 f = spread_factor(-denom, sh.spread_tan[k], sh.spread_norm[k])
             nearest = t
+            which[r] = k
             for c in range(3):
                 out[r, c] = sh.radiance[k, c] * f
 
 
 def emitted_radiance(shapes: Shapes, origin: np.ndarray, direction: np.ndarray,
-                     t_surface: np.ndarray) -> np.ndarray:
+                     t_surface: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Radiance (N, 3) of the nearest visible light shape in front of each
-    eye ray's surface hit (t_surface, inf for misses)."""
+    eye ray's surface hit (t_surface, inf for misses), and that shape's
+    light group (N,) (-1: none, or no shape)."""
     out = np.zeros((len(origin), 3))
+    which = np.full(len(origin), -1, np.int64)
     if len(shapes.kind):
         _nearest_shapes(shapes, np.ascontiguousarray(origin, np.float64),
                         np.ascontiguousarray(direction, np.float64),
-                        np.ascontiguousarray(t_surface, np.float64), out)
-    return out
+                        np.ascontiguousarray(t_surface, np.float64), out, which)
+    group = np.where(which >= 0, shapes.group[np.maximum(which, 0)], -1) if len(
+        shapes.kind) else which
+    return out, group

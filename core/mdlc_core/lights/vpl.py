@@ -134,6 +134,7 @@ def trace_vpls(lights: LightPoints, geometry: Geometry, materials: MaterialTable
     clamp2 = (settings.clamp * radius) ** 2
     gen = rng(settings.seed + 1013)
     origin, direction, flux, li = emit_rays(lights, settings.paths, centre, radius, gen)
+    group = lights.group[li]  # a path's VPLs count in its light's group
     time = still = None
     if time_instants > 1 and ((geometry.tri_time >= 0).any() or (lights.time >= 0).any()):
         time = lights.time[li].copy()
@@ -147,7 +148,7 @@ def trace_vpls(lights: LightPoints, geometry: Geometry, materials: MaterialTable
         hit = tri >= 0
         if not hit.any():
             break
-        origin, direction, flux = origin[hit], direction[hit], flux[hit]
+        origin, direction, flux, group = origin[hit], direction[hit], flux[hit], group[hit]
         if time is not None:
             time, still = time[hit], still[hit] & (geometry.tri_time[tri[hit]] < 0)
             seg = np.nonzero(still)[0]
@@ -164,7 +165,8 @@ def trace_vpls(lights: LightPoints, geometry: Geometry, materials: MaterialTable
             at = np.where(still, -1, time)[keep]
             intensity[still] /= time_instants
         out.append(make_points(ORIENTED, (sh.position + steps)[keep], sh.normal[keep],
-                               intensity[keep], VPL_SOURCE, min_distance2=clamp2, time=at))
+                               intensity[keep], VPL_SOURCE, min_distance2=clamp2, time=at,
+                               group=group[keep]))
         if bounce + 1 == settings.bounces:
             break
         # Continue diffusely; Russian roulette on the albedo.
@@ -178,6 +180,7 @@ def trace_vpls(lights: LightPoints, geometry: Geometry, materials: MaterialTable
         origin = offset_origins(sh.position[alive], sh.geometric_normal[alive], direction,
                                 steps[alive])
         flux = flux[alive] * albedo[alive] / survive[alive, None]
+        group = group[alive]
         if time is not None:
             time, still = time[alive], still[alive]
     return LightPoints.concatenate(out)

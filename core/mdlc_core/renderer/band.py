@@ -33,6 +33,15 @@ def sum_by(index: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
                      for c in range(values.shape[1])], axis=1)
 
 
+def sum_by_group(index: np.ndarray, group: np.ndarray, values: np.ndarray, n: int,
+                 groups: int) -> np.ndarray:
+    """Sums of rgb values (K, 3) over index (K,) in [0, n) and light group
+    (K,) in [0, groups) (-1: in none): (n, groups, 3)."""
+    keep = group >= 0
+    return sum_by(index[keep] * groups + group[keep], values[keep],
+                  n * groups).reshape(n, groups, 3)
+
+
 @dataclass
 class BandResult:
     """Per-pixel sums over the n pixels of a band, for the passes (film.py's
@@ -42,7 +51,8 @@ class BandResult:
     holdout (n, 1) the filter weight of samples whose first ray hit
     something (not held out) and of held-out ones; normal, albedo (n, 3)
     first-hit normal and albedo averaged over the pixel's samples; depth (n,) of the sample
-    nearest each pixel's centre. Over the band: max_cut, the largest cut;
+    nearest each pixel's centre; light_groups (n, G, 3) the part of rgb of
+    each of the scene's G light groups (None without groups). Over the band: max_cut, the largest cut;
     core_seconds, thread time per stage; back and hits, first hits on back
     faces and in all; eye_rays."""
     rgb: np.ndarray
@@ -60,37 +70,46 @@ class BandResult:
     back: int
     hits: int
     eye_rays: int
+    light_groups: np.ndarray | None = None
 
 
 def _light_sum(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.ndarray,
                n: int) -> dict:
     """The sum over pairs for the band's gather points `points` (of
     pixels `slot`, filter weights `weight`); per-pixel rgb, cut pairs,
-    error bound (luminance) and shadow rays, and the thread seconds."""
+    error bound (luminance) and shadow rays, per-pixel light groups (n, G,
+    3) or None, and the thread seconds."""
     t0 = time.perf_counter()
     method = p.settings.method if p.tree is not None else "EXACT"
     floor = p.settings.cut.floor
+    k = len(p.scene.light_groups)
     seconds = {}
     if len(points) == 0:  # nothing lit in this band
         zero = np.zeros(n)
         return dict(rgb=np.zeros((n, 3)), cut=zero, bound=zero, rays=zero, max_cut=0,
-                    seconds=seconds)
+                    groups=np.zeros((n, k, 3)) if k else None, seconds=seconds)
+
+    def per_pixel_groups(values):
+        return None if values is None else sum_by(slot, values.reshape(len(slot), -1),
+                                                   n).reshape(n, k, 3)
+
     if method == "EXACT":
-        radiance, rays = shade_exact(points, p.light_arrays, p.tracer)
+        radiance, rays, split = shade_exact(points, p.light_arrays, p.tracer, k)
         rgb, rays = sum_by(slot, radiance, n), sum_by(slot, rays.astype(np.float64), n)
         cut = sum_by(slot, np.full(len(points), float(len(p.lights))), n)
-        bound, max_cut = np.zeros(n), len(p.lights)
+        bound, max_cut, groups = np.zeros(n), len(p.lights), per_pixel_groups(split)
     elif method == "LIGHTCUTS":
         res = shade_lightcuts(points, weight * floor, p.light_arrays, p.light_nodes, p.tree,
-                              p.tracer, p.settings.cut)
+                              p.tracer, p.settings.cut, k)
         rgb, bound = sum_by(slot, res.radiance, n), sum_by(slot, res.error_bound, n)
         cut = sum_by(slot, res.cut_size.astype(np.float64), n)
         rays = sum_by(slot, res.shadow_rays.astype(np.float64), n)
         max_cut = int(res.cut_size.max(initial=0))
+        groups = per_pixel_groups(res.light_groups)
     else:
-        rgb, cut, bound, rays, max_cut = _mdlc(p, points, slot, weight, n, seconds)
+        rgb, cut, bound, rays, max_cut, groups = _mdlc(p, points, slot, weight, n, seconds)
     seconds["lights_sum"] = time.perf_counter() - t0
-    return dict(rgb=rgb, cut=cut, bound=bound, rays=rays, max_cut=max_cut,
+    return dict(rgb=rgb, cut=cut, bound=bound, rays=rays, max_cut=max_cut, groups=groups,
                 seconds=seconds)
 
 
@@ -101,8 +120,8 @@ def _mdlc(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.
     only, one cut per pixel and instant from those instants' trees, whose
     error threshold is relative to the pixel's light (the first cut's
     estimate) rather than to the instant's own.
-    Returns per-pixel rgb, cut pairs, error bound, shadow rays, and the
-    largest cut."""
+    Returns per-pixel rgb, cut pairs, error bound, shadow rays, the
+    largest cut and the light groups' rgb (n, G, 3) or None."""
     tree, st = p.tree, p.settings
     pixel_weight = np.bincount(slot, weights=weight, minlength=n)
     floor = pixel_weight * st.cut.floor
@@ -110,9 +129,11 @@ def _mdlc(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.
     always = np.where(tree.root_time < 0, p.light_nodes.new_id[tree.roots], -1)
     gather = build_gather_trees(points, slot, n, p.normal_scale, st.seed)
     seconds["gather_trees"] = time.perf_counter() - t0
+    k = len(p.scene.light_groups)
     res = shade_cuts(points, gather, floor, p.light_arrays, p.light_nodes, p.tracer, st.cut,
-                     np.broadcast_to(always, (n, len(always))), st.cut.pixel_pairs)
+                     np.broadcast_to(always, (n, len(always))), st.cut.pixel_pairs, k)
     out = [res.radiance, res.cut_size, res.error_bound, res.shadow_rays]
+    groups = res.light_groups
     max_cut = int(res.cut_size.max(initial=0))
     if (tree.root_time >= 0).any():
         instants = p.scene.time_instants
@@ -134,12 +155,15 @@ def _mdlc(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.
         sub_floor = np.maximum(share * st.cut.floor,
                                always_lum[pixel] * share / np.maximum(pixel_weight[pixel], 1e-30))
         res = shade_cuts(sub, gather, sub_floor, p.light_arrays, p.light_nodes, p.tracer,
-                         st.cut, roots, st.cut.pixel_pairs)
-        for k, values in enumerate([res.radiance, res.cut_size, res.error_bound,
+                         st.cut, roots, st.cut.pixel_pairs, k)
+        for i, values in enumerate([res.radiance, res.cut_size, res.error_bound,
                                     res.shadow_rays]):
-            out[k] = out[k] + sum_by(pixel, values.astype(np.float64), n)
+            out[i] = out[i] + sum_by(pixel, values.astype(np.float64), n)
+        if k:
+            groups = groups + sum_by(pixel, res.light_groups.reshape(len(pixel), -1),
+                                     n).reshape(n, k, 3)
         max_cut = max(max_cut, int(out[1].max(initial=0)))
-    return (*out, max_cut)
+    return (*out, max_cut, groups)
 
 
 def shade_band(p: PreparedScene, px: np.ndarray, py: np.ndarray) -> BandResult:
@@ -163,12 +187,23 @@ def shade_band(p: PreparedScene, px: np.ndarray, py: np.ndarray) -> BandResult:
     points = shading_points(s, lit, rep_set[lit])
     n = len(px)
     lights_sum = _light_sum(p, points, slot[lit], s.weight[lit], n)
-    direct = emitted_radiance(p.shapes, s.origin, s.direction, s.t) + s.emission
+    shapes, shape_group = emitted_radiance(p.shapes, s.origin, s.direction, s.t)
     # The background seen directly (unless the film is transparent) and
     # in mirrors and through glass.
     seen = ~s.hit & (s.covered | (not p.scene.film_transparent))
-    direct[seen] += background(p.scene, s.direction[seen])
-    direct *= s.weight[:, None] * s.throughput * ~s.holdout[:, None]
+    world = np.zeros_like(shapes)
+    world[seen] = background(p.scene, s.direction[seen])
+    scale = s.weight[:, None] * s.throughput * ~s.holdout[:, None]
+    shapes, emitted, world = shapes * scale, s.emission * scale, world * scale
+    direct = shapes + emitted + world
+    k = len(p.scene.light_groups)
+    groups = None
+    if k:
+        world_group = np.full(len(slot), p.scene.group_index(p.scene.world_lightgroup))
+        groups = lights_sum["groups"] + sum(
+            sum_by_group(slot, group, values, n, k)
+            for group, values in ((shape_group, shapes), (s.emission_group, emitted),
+                                  (world_group, world)))
 
     def per_pixel(values):
         return sum_by(slot, values, n)
@@ -195,4 +230,4 @@ def shade_band(p: PreparedScene, px: np.ndarray, py: np.ndarray) -> BandResult:
         albedo=per_pixel(w * hit * s.pass_albedo),
         depth=np.where(s.covered[first], s.depth[first], BACKGROUND_DEPTH),
         back=int((s.backface & s.covered).sum()), hits=int(s.covered.sum()),
-        eye_rays=len(x))
+        eye_rays=len(x), light_groups=groups)

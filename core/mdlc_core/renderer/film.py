@@ -92,6 +92,9 @@ class RenderOutput:
     error_bound: np.ndarray    # (H, W, 1) bound of |error| / pixel luminance
     stats: RenderStats
     written: np.ndarray | None = None  # (H, W) bool: pixels rendered so far
+    light_groups: np.ndarray | None = None
+    """(H, W, G, 3) the part of combined's RGB of each of the scene's G light
+    groups (Scene.light_groups), None without groups."""
 
 
 #: The RenderOutput pass each of a BandResult's per-pixel arrays is part of.
@@ -111,7 +114,8 @@ class Film:
     the counts summed over the bands written so far. Pixels are numbered
     row-major from the bottom; add() writes the run [a, b) of them."""
 
-    def __init__(self, w: int, h: int, stats: RenderStats, film_transparent: bool):
+    def __init__(self, w: int, h: int, stats: RenderStats, film_transparent: bool,
+                 light_groups: int = 0):
         self.stats = stats
         self.film_transparent = film_transparent
         out = RenderOutput(combined=np.zeros((h, w, 4), np.float32),
@@ -122,7 +126,9 @@ class Film:
                            cut_size=np.zeros((h, w, 1), np.float32),
                            shadow_rays=np.zeros((h, w, 1), np.float32),
                            error_bound=np.zeros((h, w, 1), np.float32), stats=stats,
-                           written=np.zeros((h, w), bool))
+                           written=np.zeros((h, w), bool),
+                           light_groups=np.zeros((h, w, light_groups, 3), np.float32)
+                           if light_groups else None)
         self.output = out
         self.flat = dict(rgb=out.combined[..., :3].reshape(-1, 3),
                          normal=out.normal.reshape(-1, 3),
@@ -132,6 +138,8 @@ class Film:
         self.alpha = out.combined[..., 3].reshape(-1)
         self.depth = out.depth.reshape(-1)
         self.written = out.written.reshape(-1)
+        self.groups = (None if out.light_groups is None
+                       else out.light_groups.reshape(-1, light_groups, 3))
         self.back = self.hits = 0
 
     def add(self, a: int, b: int, res: BandResult) -> None:
@@ -146,6 +154,9 @@ class Film:
         self.alpha[sl] = np.round(cover, 6)  # weights sum to 1 only up to rounding
         self.depth[sl] = res.depth
         self.written[sl] = True
+        if self.groups is not None:
+            self.groups[sl] = res.light_groups
+            _count_nonfinite(self.stats, "light_groups", self.groups[sl])
         _count_nonfinite(self.stats, "combined", self.alpha[sl])
         _count_nonfinite(self.stats, "depth", self.depth[sl])
         stats = self.stats

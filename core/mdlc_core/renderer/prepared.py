@@ -109,11 +109,17 @@ class PreparedScene:
         t0 = time.perf_counter()
         scene, settings = self.scene, self.settings
         sampling = settings.lights
+        direct = discretise_lights(scene.lights, sampling)
+        groups = np.array([scene.group_index(light.lightgroup) for light in scene.lights],
+                          np.int32)
+        direct.group = groups[direct.source] if len(direct) else direct.group
+        world = world_light_points(scene, sampling)
+        world.group[:] = scene.group_index(scene.world_lightgroup)
         self.lights = LightPoints.concatenate([
-            discretise_lights(scene.lights, sampling),
+            direct,
             emissive_light_points(self.geometry, self.materials, sampling.emission,
                                   sampling.seed),
-            world_light_points(scene, sampling)])
+            world])
         vpls = trace_vpls(self.lights, self.geometry, self.materials, self.tracer,
                           settings.indirect, scene.time_instants)
         self.lights = LightPoints.concatenate([self.lights, vpls])
@@ -124,7 +130,7 @@ class PreparedScene:
                                          + timed / max(1, scene.time_instants))
         t1 = time.perf_counter()
         self.light_arrays = arrays.light_arrays(self.lights)
-        self.shapes = visible_shapes(scene.lights)
+        self.shapes = visible_shapes(scene.lights, groups)
         self.tree = self.light_nodes = None
         # A few hundred light points are cheaper summed exactly than cut: a
         # cut node costs about ten times an exact pair in bookkeeping.

@@ -5,7 +5,8 @@ index the result: tri_material (T,) global material id, corner_normals
 (T, 3, 3) unit shading normals, uvs (T, 3, 2) or zeros, geometric_normals
 (T, 3) unit, camera/shadow/holdout masks (T,), tri_terminator (T,) the
 instance's shadow-terminator cutoff (Instance.shadow_terminator), tri_time (T,) the time
-instant a triangle exists at (-1: always). An instance that does not move
+instant a triangle exists at (-1: always), tri_group (T,) the light group
+(Scene.group_index) its emission counts in (-1: none). An instance that does not move
 is placed once; a moving one once per time instant, at its transform then.
 
 All instances of one mesh are transformed together, in chunks of about
@@ -35,6 +36,7 @@ class Geometry:
     holdout_mask: np.ndarray
     tri_terminator: np.ndarray
     tri_time: np.ndarray
+    tri_group: np.ndarray
     dropped_triangles: int = 0
 
     @property
@@ -237,7 +239,7 @@ def _empty_geometry(dropped: int) -> Geometry:
                     np.zeros((0, 3, 3), np.float32), np.zeros((0, 3, 2), np.float32),
                     np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0, bool),
                     np.zeros(0, bool), np.zeros(0, bool), np.zeros(0, np.float32),
-                    np.zeros(0, np.int32), dropped)
+                    np.zeros(0, np.int32), np.zeros(0, np.int32), dropped)
 
 
 def build_geometry(scene: Scene) -> Geometry:
@@ -275,13 +277,14 @@ def build_geometry(scene: Scene) -> Geometry:
     flags = np.array([(i.visible_camera, i.visible_shadow, i.holdout)
                       for i in placed], bool).reshape(-1, 3)
     terminator = np.array([i.shadow_terminator for i in placed], np.float32)
+    group = np.array([scene.group_index(i.lightgroup) for i in placed], np.int32)
     return Geometry(
         vertices=out.vertices, triangles=out.triangles,
         geometric_normals=out.geometric_normals, corner_normals=out.corner_normals,
         uvs=out.uvs, tri_material=out.tri_material, tri_instance=tri_instance,
         camera_mask=flags[tri_instance, 0], shadow_mask=flags[tri_instance, 1],
         holdout_mask=flags[tri_instance, 2], tri_terminator=terminator[tri_instance],
-        tri_time=inst_time[tri_instance],
+        tri_time=inst_time[tri_instance], tri_group=group[tri_instance],
         dropped_triangles=dropped)
 
 
