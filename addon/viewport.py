@@ -32,6 +32,9 @@ from . import denoise
 LADDER = ((None, 1, 0.1), (1, None, None))
 COARSE_PIXELS = 10000
 PUBLISH_EVERY = 0.5  # seconds between the partial images of a pass
+#: Pixels per band: a new job waits for the bands in flight, about 0.1 s
+#: each at this size on the showcase (a final render's 4096 took 0.7 s).
+BAND_PIXELS = 1024
 
 
 #: The coarse pass's light points when it must build them (after an edit):
@@ -225,7 +228,8 @@ class ViewportSession:
             if k == 0:
                 lit = previous.settings if kept else coarse_lights(st)
                 st = replace(st, lights=lit.lights, indirect=lit.indirect)
-            st = replace(st, region=None, eye_samples=spp or st.eye_samples,
+            st = replace(st, region=None, max_band_pixels=BAND_PIXELS,
+                         eye_samples=spp or st.eye_samples,
                          cut=replace(st.cut, error_ratio=ratio or st.cut.error_ratio))
             renderer = self._prepare(scene, st)
             if not self._current(job):
