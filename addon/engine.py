@@ -123,7 +123,9 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
             self._fail(f"MDLC failed: {type(e).__name__}: {e}")
             return
         try:
-            passes.write_passes(result, output, self._denoise(scene, output))
+            extra = passes.light_group_passes(output, renderer.scene.light_groups)
+            extra.update(self._denoise(scene, output))
+            passes.write_passes(result, output, extra)
         except Exception as e:
             traceback.print_exc()
             self.end_result(result, cancel=True)

@@ -32,6 +32,22 @@ def register_passes(engine, scene, view_layer):
             engine.register_pass(scene, view_layer, name, channels, ids, kind)
     if scene.mdlc.use_denoising:
         engine.register_pass(scene, view_layer, NOISY, 4, "RGBA", "COLOR")
+    for group in view_layer.lightgroups:
+        engine.register_pass(scene, view_layer, light_group_pass(group.name), 3, "RGB", "COLOR")
+
+
+def light_group_pass(name: str) -> str:
+    """The pass of a light group, named as Cycles names it."""
+    return f"Combined_{name}"
+
+
+def light_group_passes(output, names) -> dict:
+    """{pass name: (H, W, 3)} of the RenderOutput's light groups, which are
+    in the order of `names` (the view layer's light groups)."""
+    if output.light_groups is None:
+        return {}
+    return {light_group_pass(name): output.light_groups[:, :, k]
+            for k, name in enumerate(names)}
 
 
 def nonfinite_warning(stats) -> str | None:

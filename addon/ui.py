@@ -265,9 +265,65 @@ class MDLC_PT_passes(_MDLCPanel, bpy.types.Panel):
         col.prop(vl.mdlc, "use_pass_error_bound")
 
 
+class MDLC_PT_passes_light_groups(_MDLCPanel, bpy.types.Panel):
+    """The view layer's light groups: one Combined_<name> pass each."""
+    bl_label = "Light Groups"
+    bl_context = "view_layer"
+    bl_parent_id = "MDLC_PT_passes"
+
+    def draw(self, context):
+        vl = context.view_layer
+        row = self.layout.row()
+        row.template_list("UI_UL_list", "lightgroups", vl, "lightgroups", vl,
+                          "active_lightgroup_index", rows=3)
+        col = row.column(align=True)
+        col.operator("scene.view_layer_add_lightgroup", icon="ADD", text="")
+        col.operator("scene.view_layer_remove_lightgroup", icon="REMOVE", text="")
+
+
+def _draw_light_group(layout, owner, view_layer):
+    """A light group field (suggesting the view layer's groups) with a
+    button that adds the typed name as a group."""
+    layout.use_property_split = True
+    row = layout.row(align=True)
+    row.prop_search(owner, "lightgroup", view_layer, "lightgroups", text="Light Group",
+                    results_are_suggestions=True)
+    sub = row.row(align=True)
+    sub.enabled = bool(owner.lightgroup) and owner.lightgroup not in view_layer.lightgroups
+    sub.operator("scene.view_layer_add_lightgroup", icon="ADD", text="").name = owner.lightgroup
+
+
+class MDLC_OBJECT_PT_light_group(_MDLCPanel, bpy.types.Panel):
+    """The light group of a light or an emissive object."""
+    bl_label = "Light Group"
+    bl_context = "object"
+
+    @classmethod
+    def poll(cls, context):
+        ob = context.object
+        return super().poll(context) and ob is not None and ob.type in {
+            "LIGHT", "MESH", "CURVE", "SURFACE", "FONT", "META"}
+
+    def draw(self, context):
+        _draw_light_group(self.layout, context.object, context.view_layer)
+
+
+class MDLC_WORLD_PT_light_group(_MDLCPanel, bpy.types.Panel):
+    bl_label = "Light Group"
+    bl_context = "world"
+
+    @classmethod
+    def poll(cls, context):
+        return super().poll(context) and context.world is not None
+
+    def draw(self, context):
+        _draw_light_group(self.layout, context.world, context.view_layer)
+
+
 _classes = (MDLC_OT_sampling_preset, MDLC_PT_sampling, MDLC_PT_sampling_cuts,
             MDLC_PT_sampling_lights, MDLC_PT_sampling_indirect, MDLC_PT_pixel_filter,
-            MDLC_LIGHT_PT_light, MDLC_PT_passes)
+            MDLC_LIGHT_PT_light, MDLC_PT_passes, MDLC_PT_passes_light_groups,
+            MDLC_OBJECT_PT_light_group, MDLC_WORLD_PT_light_group)
 
 
 # Blender's light panels that MDLC_LIGHT_PT_light replaces (shown together,

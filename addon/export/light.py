@@ -41,7 +41,7 @@ def export_light(ob, matrix, report):
                     "and power")
     kw = dict(name=name, kind=light.type, color=color, power=energy,
               matrix=np.array(matrix, np.float64), normalize=compat.light_normalize(light),
-              visible_camera=bool(ob.visible_camera))
+              visible_camera=bool(ob.visible_camera), lightgroup=ob.lightgroup)
     if light.type in ("POINT", "SPOT"):
         kw.update(radius=float(light.shadow_soft_size),
                   soft_falloff=compat.light_soft_falloff(light))

@@ -148,7 +148,9 @@ def _export(depsgraph, timings, blur, cache: ExportCache, view_camera):
     else:
         camera = view_camera
         region = (0, 0, camera.width, camera.height)
-    scene = Scene(camera=camera, film_transparent=bool(bscene.render.film_transparent))
+    scene = Scene(camera=camera, film_transparent=bool(bscene.render.film_transparent),
+                  light_groups=[g.name for g in depsgraph.view_layer.lightgroups],
+                  world_lightgroup=bscene.world.lightgroup if bscene.world else "")
     meshes, materials = cache.meshes, cache.materials
     materials.begin(report)
     # Per (original object, evaluated data): mesh index, material ids and
@@ -181,14 +183,16 @@ def _export(depsgraph, timings, blur, cache: ExportCache, view_camera):
                 info = shared[key] = (mesh_index, _slot_materials(ob, materials, mesh_index),
                                       ob.name, bool(ob.visible_camera),
                                       bool(ob.visible_shadow), bool(ob.is_holdout),
-                                      terminator, deform)
+                                      terminator, deform, ob.lightgroup)
             if info[0] < 0:
                 continue
-            mesh_index, slots, name, camera_ray, shadow_ray, holdout, terminator, deform = info
+            (mesh_index, slots, name, camera_ray, shadow_ray, holdout, terminator, deform,
+             group) = info
             scene.instances.append(Instance(
                 mesh=mesh_index, matrix=np.array(inst.matrix_world, np.float64),
                 materials=slots, name=name, visible_camera=camera_ray,
-                visible_shadow=shadow_ray, holdout=holdout, shadow_terminator=terminator))
+                visible_shadow=shadow_ray, holdout=holdout, shadow_terminator=terminator,
+                lightgroup=group))
             if blur is not None:
                 motion_keys.append(motion.instance_key(inst))
                 motion_steps.append(motion.instance_steps(inst, compat))

@@ -58,14 +58,16 @@ def dirty(updates) -> Dirty:
 
 def _placements(scene) -> list:
     """What the geometry stage reads of the instances, comparable."""
-    return [(i.mesh, i.matrix.tobytes(), i.materials.tobytes(), i.visible_camera,
-             i.visible_shadow, i.holdout, i.shadow_terminator) for i in scene.instances]
+    return [tuple(scene.light_groups)] + [
+        (i.mesh, i.matrix.tobytes(), i.materials.tobytes(), i.visible_camera,
+         i.visible_shadow, i.holdout, i.shadow_terminator, i.lightgroup)
+        for i in scene.instances]
 
 
 def _emitters(scene) -> bytes:
     """What the light stage reads of lights and world, comparable."""
     texture = scene.world_texture
-    return pickle.dumps((scene.lights, scene.world_color.tobytes(),
+    return pickle.dumps((scene.lights, scene.world_color.tobytes(), scene.world_lightgroup,
                          None if texture is None else id(texture)))
 
 
