@@ -1,13 +1,27 @@
 """Render passes: which ones the engine writes, and writing them into
-Blender's render result (rows bottom-up, float32, flattened)."""
+Blender's render result (rows bottom-up, float32, flattened). Pass names
+are Blender's own for the running version (pass_name)."""
+import bpy
 import numpy as np
 
-# (Blender pass name, channels, channel ids, type, view-layer flag, output field)
+#: Blender 5.0 renamed these passes (Cycles writes the new names from 5.0).
+RENAMED_IN_5 = {"DiffCol": "Diffuse Color", "Emit": "Emission", "Env": "Environment"}
+
+
+def pass_name(name: str) -> str:
+    """The name of a PASSES pass in the running Blender."""
+    return RENAMED_IN_5.get(name, name) if bpy.app.version >= (5, 0, 0) else name
+
+
+# (Blender pass name before 5.0, channels, channel ids, type, view-layer flag,
+# output field)
 PASSES = (
     ("Combined", 4, "RGBA", "COLOR", None, "combined"),
     ("Depth", 1, "Z", "VALUE", "use_pass_z", "depth"),
     ("Normal", 3, "XYZ", "VECTOR", "use_pass_normal", "normal"),
     ("DiffCol", 3, "RGB", "COLOR", "use_pass_diffuse_color", "diffuse_color"),
+    ("Emit", 3, "RGB", "COLOR", "use_pass_emit", "emission"),
+    ("Env", 3, "RGB", "COLOR", "use_pass_environment", "environment"),
     ("Gather Points", 1, "X", "VALUE", "mdlc.use_pass_gather_points", "gather_points"),
     ("Cut Size", 1, "X", "VALUE", "mdlc.use_pass_cut_size", "cut_size"),
     ("Shadow Rays", 1, "X", "VALUE", "mdlc.use_pass_shadow_rays", "shadow_rays"),
@@ -29,7 +43,7 @@ NOISY = "Noisy Image"  # Combined before denoising, as Cycles names it
 def register_passes(engine, scene, view_layer):
     for name, channels, ids, kind, flag, _ in PASSES:
         if _enabled(view_layer, flag):
-            engine.register_pass(scene, view_layer, name, channels, ids, kind)
+            engine.register_pass(scene, view_layer, pass_name(name), channels, ids, kind)
     if scene.mdlc.use_denoising:
         engine.register_pass(scene, view_layer, NOISY, 4, "RGBA", "COLOR")
     for group in view_layer.lightgroups:
@@ -55,7 +69,7 @@ def nonfinite_warning(stats) -> str | None:
     (RenderStats.nonfinite), None when it produced none."""
     if not stats.nonfinite:
         return None
-    names = {field: name for name, *_, field in PASSES}
+    names = {field: pass_name(name) for name, *_, field in PASSES}
     found = ", ".join(f"{names.get(f, f)} ({n:,} values)" for f, n in stats.nonfinite.items())
     return (f"MDLC produced NaN or Inf in the {found} pass; they are written as 0. "
             "This is a bug in MDLC: please report it with the scene")
@@ -68,7 +82,7 @@ def write_passes(result, output, extra=None):
     core has counted them (RenderStats.nonfinite, reported by the engine
     with nonfinite_warning)."""
     layer = result.layers[0]
-    arrays = [(name, channels, getattr(output, field))
+    arrays = [(pass_name(name), channels, getattr(output, field))
               for name, channels, _, _, _, field in PASSES]
     arrays += [(name, a.shape[-1], a) for name, a in (extra or {}).items()]
     for name, channels, array in arrays:

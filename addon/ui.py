@@ -258,6 +258,8 @@ class MDLC_PT_passes(_MDLCPanel, bpy.types.Panel):
         col.prop(vl, "use_pass_normal")
         col = layout.column(heading="Light")
         col.prop(vl, "use_pass_diffuse_color", text="Diffuse Color")
+        col.prop(vl, "use_pass_emit", text="Emission")
+        col.prop(vl, "use_pass_environment")
         col = layout.column(heading="Lightcuts")
         col.prop(vl.mdlc, "use_pass_gather_points")
         col.prop(vl.mdlc, "use_pass_cut_size")

@@ -5,6 +5,7 @@ import pytest
 
 import bpy
 import harness
+from addon.passes import pass_name
 import mdlc_core
 from mdlc_core import parallel
 from addon import engine as mdlc_engine
@@ -92,7 +93,7 @@ def test_missing_image_texture_is_magenta(scene):
     mat.node_tree.links.new(tex.outputs["Color"], nodes["Principled BSDF"].inputs["Base Color"])
     p = render(scene)
     assert "could not be loaded" in messages()
-    col = p["DiffCol"][27, 48]
+    col = p[pass_name("DiffCol")][27, 48]
     # Magenta, dimmed only by what Principled's specular layer reflects.
     assert col[1] == 0 and col[0] == pytest.approx(col[2]) and 0.9 < col[0] <= 1.0
 

@@ -11,6 +11,7 @@ import pytest
 
 import bpy
 import harness
+from addon.passes import pass_name
 import showcase
 
 CYCLES_SPP = 4096
@@ -154,8 +155,8 @@ def test_principled_specular(scene):
     ref2 = harness.render_cycles(scene, 1024, seed=1)
     err = harness.relative_error(ours["Combined"], ref["Combined"])
     floor = harness.relative_error(ref2["Combined"], ref["Combined"])
-    cube = ours["DiffCol"].min(axis=-1) > 0.5
-    diffcol = np.abs(ours["DiffCol"][cube] / ref["Diffuse Color"][cube] - 1).mean()
+    cube = ours[pass_name("DiffCol")].min(axis=-1) > 0.5
+    diffcol = np.abs(ours[pass_name("DiffCol")][cube] / ref[pass_name("DiffCol")][cube] - 1).mean()
     ratio = ours["Combined"][..., :3].sum() / ref["Combined"][..., :3].sum()
     print(f"\nspecular: MDLC vs Cycles {100 * err:.2f}%, floor {100 * floor:.2f}%, "
           f"DiffCol {100 * diffcol:.2f}%, energy ratio {ratio:.4f}")

@@ -1,10 +1,13 @@
 """Light groups (View Layer > Light Groups, Object and World > Light
 Group): MDLC writes a Combined_<name> pass per group, as Cycles does; the
-groups add up to Combined, and each matches Cycles' own pass."""
+groups add up to Combined, and each matches Cycles' own pass. The
+Emission and Environment passes (what eye rays see of emitters and of the
+world) match Cycles' too."""
 import bpy
 import numpy as np
 
 import harness
+from addon.passes import pass_name
 
 RES = (64, 36)
 
@@ -15,7 +18,7 @@ def two_group_scene():
     dim in 'fill'."""
     scene = harness.factory_scene(RES)
     harness.diffuse_materials()
-    harness.add_floor(0.5)
+    harness.add_floor(0.5, size=6.0)  # the world shows around it
     floor = bpy.context.object
     floor.data.materials[0].node_tree.nodes["Principled BSDF"].inputs[
         "Emission Strength"].default_value = 0.02
@@ -36,6 +39,7 @@ def two_group_scene():
     world.node_tree.nodes["Background"].inputs["Strength"].default_value = 1.0
     world.lightgroup = "fill"
     assert [g.name for g in view_layer.lightgroups] == ["key", "fill"]
+    view_layer.use_pass_emit = view_layer.use_pass_environment = True
     return scene
 
 
@@ -48,9 +52,16 @@ def test_group_passes_add_up_and_match_cycles():
     total = ours["Combined_key"] + ours["Combined_fill"]
     assert np.abs(total - rgb).max() <= 1e-3 * rgb.mean()
     for name in ("key", "fill"):
-        err = harness.relative_error(ours[f"Combined_{name}"], ref[f"Combined_{name}"])
+        err = harness.relative_error(ours[f"Combined_{name}"], ref[f"Combined_{name}"],
+                                     edge_contrast=4.0)  # away from the floor's edges
         energy = ours[f"Combined_{name}"].sum() / ref[f"Combined_{name}"].sum()
-        print(f"\nlight group {name}: {100 * err:.2f}% against Cycles 1024 spp, "
+        print(f"\nlight group {name}: {100 * err:.2f}% against Cycles 1024 spp away from edges, "
               f"energy {energy:.4f}")
         assert abs(energy - 1) < 0.05
         assert err < 0.10
+    for name in (pass_name("Emit"), pass_name("Env")):
+        mine, theirs = ours[name], ref[name]
+        assert theirs.mean() > 0.001
+        err = np.abs(mine - theirs).mean() / theirs.mean()
+        print(f"{name}: {100 * err:.2f}% of its mean against Cycles")
+        assert err < 0.05

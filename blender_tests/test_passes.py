@@ -7,6 +7,7 @@ import pytest
 
 import bpy
 import harness
+from addon.passes import pass_name
 from mdlc_core.scene import LUMINANCE
 
 
@@ -30,7 +31,7 @@ def top_down_plane(scene, color=(0.2, 0.5, 0.7)):
 def test_data_passes(scene):
     top_down_plane(scene)
     p = harness.render_mdlc(scene, eye_samples=4)
-    assert set(p) >= {"Combined", "Depth", "Normal", "DiffCol"}
+    assert set(p) >= {"Combined", "Depth", "Normal", pass_name("DiffCol")}
     h, w = 54, 96
     for name, arr in p.items():
         assert arr.shape[:2] == (h, w), name
@@ -39,9 +40,9 @@ def test_data_passes(scene):
     mid = (slice(h // 2 - 5, h // 2 + 5), slice(w // 2 - 5, w // 2 + 5))
     assert np.allclose(p["Depth"][mid], 10.0, atol=1e-4)
     assert np.allclose(p["Normal"][mid], [0, 0, 1], atol=1e-5)
-    assert np.allclose(p["DiffCol"][mid], [0.2, 0.5, 0.7], atol=1e-5)
+    assert np.allclose(p[pass_name("DiffCol")][mid], [0.2, 0.5, 0.7], atol=1e-5)
     assert p["Depth"][0, 0, 0] == 1e10  # background
-    assert np.allclose(p["Normal"][0, 0], 0) and np.allclose(p["DiffCol"][0, 0], 0)
+    assert np.allclose(p["Normal"][0, 0], 0) and np.allclose(p[pass_name("DiffCol")][0, 0], 0)
     assert np.allclose(p["Combined"][..., 3], 1.0)
     # Directly below the light (3 m, 1000 W): a/pi * 1000 / (4 pi 9) x albedo.
     centre = p["Combined"][h // 2 - 1:h // 2 + 1, w // 2 - 1:w // 2 + 1, :3].mean(axis=(0, 1))

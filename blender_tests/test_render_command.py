@@ -8,6 +8,7 @@ import numpy as np
 
 import bpy
 import harness
+from addon.passes import pass_name
 
 RENDER = os.path.join(harness.REPO, "tools", "render.py")
 
@@ -23,7 +24,7 @@ def test_renders_the_bundled_scene(tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "statistics" in proc.stdout and "shadow rays" in proc.stdout
     passes = harness.read_exr(str(out) + ".exr")
-    assert set(passes) >= {"Combined", "Depth", "Normal", "DiffCol"}
+    assert set(passes) >= {"Combined", "Depth", "Normal", pass_name("DiffCol")}
     combined = passes["Combined"]
     assert combined.shape == (45, 80, 4) and np.isfinite(combined).all()
     assert combined[..., :3].mean() > 0.05

@@ -1,6 +1,6 @@
 """Render a .blend with the MDLC engine from the command line (bpy module).
 
-Writes OUTPUT.exr (multilayer: Combined, Depth, Normal, DiffCol; scene-linear)
+Writes OUTPUT.exr (multilayer: Combined, Depth, Normal, Diffuse Color; scene-linear)
 and OUTPUT.png (the scene's view transform applied), prints timings and
 statistics, and exits non-zero if the engine reported an error.
 """

@@ -52,7 +52,10 @@ class BandResult:
     something (not held out) and of held-out ones; normal, albedo (n, 3)
     first-hit normal and albedo averaged over the pixel's samples; depth (n,) of the sample
     nearest each pixel's centre; light_groups (n, G, 3) the part of rgb of
-    each of the scene's G light groups (None without groups). Over the band: max_cut, the largest cut;
+    each of the scene's G light groups (None without groups); emission,
+    environment (n, 3) the part of rgb that eye rays see directly (light
+    shapes and emissive surfaces; the world), also in mirrors and through
+    glass. Over the band: max_cut, the largest cut;
     core_seconds, thread time per stage; back and hits, first hits on back
     faces and in all; eye_rays."""
     rgb: np.ndarray
@@ -71,6 +74,8 @@ class BandResult:
     hits: int
     eye_rays: int
     light_groups: np.ndarray | None = None
+    emission: np.ndarray | None = None
+    environment: np.ndarray | None = None
 
 
 def _light_sum(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.ndarray,
@@ -230,4 +235,5 @@ def shade_band(p: PreparedScene, px: np.ndarray, py: np.ndarray) -> BandResult:
         albedo=per_pixel(w * hit * s.pass_albedo),
         depth=np.where(s.covered[first], s.depth[first], BACKGROUND_DEPTH),
         back=int((s.backface & s.covered).sum()), hits=int(s.covered.sum()),
-        eye_rays=len(x), light_groups=groups)
+        eye_rays=len(x), light_groups=groups, emission=per_pixel(shapes + emitted),
+        environment=per_pixel(world))

@@ -92,6 +92,8 @@ class RenderOutput:
     error_bound: np.ndarray    # (H, W, 1) bound of |error| / pixel luminance
     stats: RenderStats
     written: np.ndarray | None = None  # (H, W) bool: pixels rendered so far
+    emission: np.ndarray | None = None  # (H, W, 3) emitters seen directly (part of combined)
+    environment: np.ndarray | None = None  # (H, W, 3) the world seen directly
     light_groups: np.ndarray | None = None
     """(H, W, G, 3) the part of combined's RGB of each of the scene's G light
     groups (Scene.light_groups), None without groups."""
@@ -99,7 +101,8 @@ class RenderOutput:
 
 #: The RenderOutput pass each of a BandResult's per-pixel arrays is part of.
 PASS_OF = dict(rgb="combined", normal="normal", albedo="diffuse_color", cut="cut_size",
-               gathers="gather_points", rays="shadow_rays", bound="error_bound")
+               gathers="gather_points", rays="shadow_rays", bound="error_bound",
+               emission="emission", environment="environment")
 
 
 def _count_nonfinite(stats: RenderStats, name: str, values: np.ndarray) -> None:
@@ -127,6 +130,8 @@ class Film:
                            shadow_rays=np.zeros((h, w, 1), np.float32),
                            error_bound=np.zeros((h, w, 1), np.float32), stats=stats,
                            written=np.zeros((h, w), bool),
+                           emission=np.zeros((h, w, 3), np.float32),
+                           environment=np.zeros((h, w, 3), np.float32),
                            light_groups=np.zeros((h, w, light_groups, 3), np.float32)
                            if light_groups else None)
         self.output = out
@@ -134,7 +139,9 @@ class Film:
                          normal=out.normal.reshape(-1, 3),
                          albedo=out.diffuse_color.reshape(-1, 3),
                          cut=out.cut_size.reshape(-1, 1), gathers=out.gather_points.reshape(-1, 1),
-                         rays=out.shadow_rays.reshape(-1, 1), bound=out.error_bound.reshape(-1, 1))
+                         rays=out.shadow_rays.reshape(-1, 1), bound=out.error_bound.reshape(-1, 1),
+                         emission=out.emission.reshape(-1, 3),
+                         environment=out.environment.reshape(-1, 3))
         self.alpha = out.combined[..., 3].reshape(-1)
         self.depth = out.depth.reshape(-1)
         self.written = out.written.reshape(-1)
