@@ -255,6 +255,7 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
         as rendered."""
         if not scene.mdlc.use_denoising:
             return {}
+        t0 = time.perf_counter()
         try:
             clean = denoise.denoise(output.combined, output.diffuse_color, output.normal)
         except denoise.DenoiseError as e:
@@ -262,6 +263,7 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
             last_render["warnings"].append(str(e))
             return {}
         noisy, output.combined = output.combined, clean
+        output.stats.seconds["denoise"] = time.perf_counter() - t0
         last_render["denoised"] = True
         return {passes.NOISY: noisy}
 
