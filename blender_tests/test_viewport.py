@@ -201,3 +201,19 @@ def test_a_new_submit_cancels_the_stale_job_and_the_time_limit_keeps_the_image()
     finally:
         session.stop()
     assert session.join(10.0)
+
+
+def test_denoise_viewport_denoises_the_refined_image():
+    from addon import denoise
+    core, settings = _core_scene()
+    session = ViewportSession()
+    try:
+        frame = session.wait(session.submit(core, {"geometry", "materials", "lights"},
+                                            settings, use_denoising=True))
+        assert frame is not None and frame.done
+        out = mdlc_core.Renderer(core, settings).render()
+        clean = denoise.denoise(out.combined, out.diffuse_color, out.normal)
+        assert np.abs(clean - out.combined).max() > 1e-3  # the denoiser changed it
+        np.testing.assert_array_equal(frame.pixels, clean)
+    finally:
+        session.stop()

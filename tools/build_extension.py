@@ -179,14 +179,27 @@ def build_core_wheel(cache_dir: str) -> str:
     unless one built from identical sources is in the cache; returns its path.
 
     The source is copied first so the in-tree build leaves no `build/` or
-    `*.egg-info` in the checkout."""
-    dest = os.path.join(cache_dir, "mdlc_core", _core_source_digest())
+    `*.egg-info` in the checkout. The wheel's version carries the sources'
+    digest as a local label (0.1.0+g<digest>): Blender reinstalls an
+    extension's wheels only when their file names change, so a rebuilt
+    core must not keep the name of the last one."""
+    digest = _core_source_digest()
+    dest = os.path.join(cache_dir, "mdlc_core", digest)
     pattern = os.path.join(dest, "mdlc_core-*-py3-none-any.whl")
     if glob.glob(pattern):
         return sorted(glob.glob(pattern))[-1]
     with tempfile.TemporaryDirectory(prefix="mdlc-core-src-") as tmp:
         src = os.path.join(tmp, "core")
         shutil.copytree(CORE_DIR, src, ignore=_CORE_IGNORE)
+        project = os.path.join(src, "pyproject.toml")
+        with open(project) as f:
+            text = f.read()
+        version = re.search(r'^version = "([^"+]+)"$', text, re.M)
+        if version is None:
+            raise BuildError("core/pyproject.toml has no version line")
+        with open(project, "w") as f:
+            f.write(text.replace(version.group(0),
+                                 f'version = "{version.group(1)}+g{digest}"', 1))
         out = os.path.join(tmp, "wheel")
         cmd = [sys.executable, "-m", "pip", "wheel", "--disable-pip-version-check", "--no-deps",
                "--wheel-dir", out]
