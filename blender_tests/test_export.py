@@ -5,6 +5,7 @@ import pytest
 
 import bpy
 import harness
+from addon.passes import pass_name
 from addon.export import export_scene
 from addon.export.light import light_color
 from mdlc_core.scene import LUMINANCE
@@ -63,7 +64,7 @@ def test_vertex_instances_keep_each_objects_material(scene):
 def _cube_pixels(p):
     """Pixels of the cube: its default Principled grey 0.8 is above 0.7 in
     DiffCol even after its specular layer's share; the floor is 0.5."""
-    return p["DiffCol"].min(axis=-1) > 0.7
+    return p[pass_name("DiffCol")].min(axis=-1) > 0.7
 
 
 def test_camera_invisible_object_still_casts_shadows(scene):
