@@ -16,7 +16,7 @@ import sys
 import time
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path[:0] = [os.path.join(REPO, "blender_tests"), os.path.join(REPO, "core"),
+sys.path[:0] = [REPO, os.path.join(REPO, "blender_tests"), os.path.join(REPO, "core"),
                 os.path.join(REPO, "tools")]
 
 import defaults_sweep  # noqa: E402
