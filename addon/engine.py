@@ -240,6 +240,10 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
             display.upload(frame.pixels)
             display.draw(self, depsgraph.scene, region.width, region.height)
             session.drawn = frame
+        renderer = session.renderer
+        if renderer is not None:
+            self.update_memory_stats(memory_used=_mib(renderer.prepared.nbytes()),
+                                     memory_peak=_mib(peak_resident_bytes()))
         if session.busy and not bpy.app.timers.is_registered(_redraw_rendered_views):
             bpy.app.timers.register(_redraw_rendered_views, first_interval=REDRAW_EVERY)
 

@@ -33,6 +33,7 @@ def _render(scene):
 def test_second_render_reuses_the_export_and_prepared_stages():
     scene = _scene(True)
     first, rebuilt, seconds = _render(scene)
+    before = seconds
     assert rebuilt == ["geometry", "lights", "materials"]
     assert {"geometry", "bvh", "lights", "light_tree"} <= set(seconds)
     rays = seconds["shadow_rays"]
@@ -41,8 +42,9 @@ def test_second_render_reuses_the_export_and_prepared_stages():
     assert seconds["shadow_rays"] == rays  # this render's rays, not the tracer's total
     assert not {"geometry", "bvh", "lights", "light_tree"} & set(seconds)
     np.testing.assert_array_equal(again, first)
-    print(f"\npersistent data: export {seconds['export'] * 1e3:.1f} ms, "
-          f"shade {seconds['shade']:.2f} s on the second render")
+    def stages(times):
+        return ", ".join(f"{k} {1e3 * v:.1f} ms" for k, v in times.items() if k != "shadow_rays")
+    print(f"\npersistent data, first render: {stages(before)}; second: {stages(seconds)}")
     bpy.data.lights["Light"].energy *= 0.5
     dimmer, rebuilt, _ = _render(scene)
     assert rebuilt == ["lights"]
