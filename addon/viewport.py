@@ -28,9 +28,10 @@ from . import denoise
 #: The passes of a job: (resolution divisor, eye samples, error ratio); None
 #: takes the job's own settings (the preview's), a divisor of None
 #: coarse_divisor's. The coarse pass renders about COARSE_PIXELS pixels
-#: with one eye sample: on the showcase about 0.25 s on two cores.
+#: with one eye sample: on the showcase (1057x618) 96x56 pixels in 0.18 s
+#: on two cores (10,000 pixels took 0.24 s).
 LADDER = ((None, 1, 0.1), (1, None, None))
-COARSE_PIXELS = 10000
+COARSE_PIXELS = 6000
 PUBLISH_EVERY = 0.5  # seconds between the partial images of a pass
 #: Pixels per band: a new job waits for the bands in flight, about 0.1 s
 #: each at this size on the showcase (a final render's 4096 took 0.7 s).

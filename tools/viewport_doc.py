@@ -23,7 +23,7 @@ write_doc("viewport.md", [
     "new state, or to the refined image (preview quality: properties.PREVIEW). The "
     "comparison renders the same size with F12 at the same settings in the same run.", "",
     *[f"- {line}" for line in lines], "",
-    "The first image of each state is a coarse pass (about 10,000 pixels, one eye "
+    "The first image of each state is a coarse pass (about 6,000 pixels, one eye "
     "sample; after an edit, few light points); the refined pass follows at the view's "
     "full resolution and shows its finished bands over the coarse pass as it goes.", "",
     "| first image | refined |", "|---|---|",
