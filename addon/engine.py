@@ -203,9 +203,12 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
         camera = view_camera(view.window_matrix, view.view_matrix, region.width, region.height)
         try:
             scene, _, report, stale = session.sync.export(depsgraph, updates, camera)
-        except ExportError as e:
-            session.error = str(e)
-            session.sync = SceneSync()
+        except Exception as e:  # shown in the viewport's header, as a final render would
+            if not isinstance(e, ExportError):
+                traceback.print_exc()
+            session.error = str(e) if isinstance(e, ExportError) else (
+                f"MDLC could not export the scene: {type(e).__name__}: {e}")
+            session.sync = SceneSync()  # the next update exports everything again
             return
         for w in report.warnings:
             print(f"MDLC viewport: {w}")
