@@ -61,8 +61,10 @@ class _Updates:
                                                        self.camera)
 
     def edit(self, change):
-        """Apply change(), let the depsgraph evaluate; returns (meshes and
-        materials converted, stale stages, prepared stages rebuilt)."""
+        """Apply change(), let the depsgraph evaluate; returns (meshes that
+        changed, materials converted, world converted, prepared stages
+        rebuilt, BVH kept). Meshes read again but unchanged do not count:
+        Blender 5.3 reports a material edit as a geometry update too."""
         change()
         bpy.context.view_layer.update()
         stats = self.sync.stats
@@ -70,8 +72,9 @@ class _Updates:
                                       changed=self.stale)
         reused_bvh = renderer.tracer is self.renderer.tracer
         self.renderer = renderer
-        return stats["meshes"], stats["materials"], stats["world"], renderer.prepared.rebuilt, \
-            reused_bvh
+        assert stats["meshes"] >= stats["meshes_changed"]
+        return (stats["meshes_changed"], stats["materials"], stats["world"],
+                renderer.prepared.rebuilt, reused_bvh)
 
     def close(self):
         bpy.app.handlers.depsgraph_update_post.remove(self)
@@ -116,6 +119,9 @@ def test_each_edit_re_exports_and_rebuilds_only_what_it_changed(updates):
         cube.data.vertices[0].co += Vector((0.0, 0.0, 0.3))
         cube.data.update()
 
+    def touch():  # a geometry update that changes nothing
+        cube.data.update()
+
     def world():
         background = bpy.context.scene.world.node_tree.nodes["Background"]
         background.inputs["Color"].default_value = (0.05, 0.05, 0.05, 1.0)
@@ -128,6 +134,7 @@ def test_each_edit_re_exports_and_rebuilds_only_what_it_changed(updates):
         (brighten, 0, 0, False, {"lights"}, True),
         (hide, 0, 0, False, {"geometry", "lights"}, False),
         (show, 0, 0, False, {"geometry", "lights"}, False),
+        (touch, 0, 0, False, set(), True),
         (reshape, 1, 0, False, {"geometry", "lights"}, False),
         (world, 0, 0, True, {"lights"}, True),
     ]

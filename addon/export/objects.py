@@ -24,33 +24,39 @@ GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
 class MeshCache:
     """Each evaluated mesh exported once (keyed by the evaluated data's
     pointer, or by object for curves, text and metaballs), kept between
-    exports of one scene: `forget` drops what an edited object produced.
-    Warnings of a mesh are replayed whenever an export uses it."""
+    exports of one scene: `forget` drops what an edited object produced,
+    and a mesh read again that equals the one it replaces keeps its index
+    (Blender also reports geometry updates that change nothing, such as a
+    material edit in 5.3). Warnings of a mesh are replayed whenever an
+    export uses it."""
 
     def __init__(self):
         self.meshes = []  # mdlc_core Mesh, indexed by the cache's indices
         self.index = {}  # key -> index into meshes, -1 without triangles
         self.keys_of = {}  # original object pointer -> its keys
+        self.previous = {}  # original object pointer -> indices `forget` dropped
         self.warnings = {}  # index -> warnings of that mesh
         self.exported = 0  # meshes converted so far (for tests and statistics)
+        self.changed = 0  # of those, meshes that differ from any they replace
 
     def get(self, ob, report) -> int:
         """Index of the object's evaluated mesh in `meshes` (exported on
         first use), or -1 without triangles."""
+        owner = ob.original.as_pointer()
         if ob.type == "MESH":
             key = ob.data.as_pointer()
             if key not in self.index:
-                self.index[key] = self._add(export_mesh(ob.data, ob.data.name), ob.name)
+                self.index[key] = self._add(export_mesh(ob.data, ob.data.name), ob.name, owner)
         else:
-            key = ("to_mesh", ob.original.as_pointer(), _data_pointer(ob))
+            key = ("to_mesh", owner, _data_pointer(ob))
             if key not in self.index:
                 me = ob.to_mesh()
                 try:
                     self.index[key] = self._add(export_mesh(me, ob.name) if me else None,
-                                                ob.name)
+                                                ob.name, owner)
                 finally:
                     ob.to_mesh_clear()
-        self.keys_of.setdefault(ob.original.as_pointer(), set()).add(key)
+        self.keys_of.setdefault(owner, set()).add(key)
         index = self.index[key]
         for message in self.warnings.get(index, ()):
             report.warn(message)
@@ -58,15 +64,24 @@ class MeshCache:
 
     def forget(self, objects):
         """Drop the meshes of these original objects (pointers), whose
-        geometry changed; their entries stay in `meshes` unreferenced."""
+        geometry may have changed: they are read again when next used, and
+        kept where they turn out the same; others stay in `meshes`
+        unreferenced."""
+        self.previous = {}
         for ob in objects:
             for key in self.keys_of.pop(ob, ()):
-                self.index.pop(key, None)
+                index = self.index.pop(key, None)
+                if index is not None and index >= 0:
+                    self.previous.setdefault(ob, []).append(index)
 
-    def _add(self, mesh, name) -> int:
+    def _add(self, mesh, name, owner) -> int:
         self.exported += 1
         if mesh is None or mesh.triangle_count == 0:
             return -1
+        for index in self.previous.get(owner, ()):
+            if _same_mesh(mesh, self.meshes[index]):
+                return index
+        self.changed += 1
         self.meshes.append(mesh)
         index = len(self.meshes) - 1
         bad = ~np.isfinite(mesh.positions).all(axis=1)
@@ -74,6 +89,16 @@ class MeshCache:
             self.warnings[index] = [f"Object '{name}': {int(bad.sum())} vertices have NaN or "
                                     "infinite coordinates; their triangles are skipped"]
         return index
+
+
+def _same_mesh(a, b) -> bool:
+    """The same triangles, vertices, normals, slots and UVs."""
+    if (a.uvs is None) != (b.uvs is None):
+        return False
+    return all(np.array_equal(x, y) for x, y in (
+        (a.positions, b.positions), (a.triangles, b.triangles),
+        (a.corner_normals, b.corner_normals), (a.material_slots, b.material_slots),
+        (a.uvs if a.uvs is not None else 0, b.uvs if b.uvs is not None else 0)))
 
 
 class ExportCache:

@@ -73,8 +73,8 @@ def _emitters(scene) -> bytes:
 
 class SceneSync:
     """One scene's exports in sequence, each reusing the last. `stats`
-    after each export: meshes and materials converted, whether the world
-    was, and the stale stages."""
+    after each export: meshes read and, of those, changed; materials
+    converted; whether the world was; the stale stages."""
 
     def __init__(self):
         self.cache = ExportCache()
@@ -96,7 +96,8 @@ class SceneSync:
             if d.world:
                 self.cache.world = None
         cache = self.cache
-        before = (cache.meshes.exported, cache.materials.converted, cache.world_exports)
+        before = (cache.meshes.exported, cache.materials.converted, cache.world_exports,
+                  cache.meshes.changed)
         scene, region, report = export_scene(depsgraph, cache=cache, camera=camera)
         meshes = cache.meshes.exported - before[0]
         materials = cache.materials.converted - before[1]
@@ -109,8 +110,9 @@ class SceneSync:
         if self._emitters is None or emitters != self._emitters:
             stale.add("lights")
         self._placements, self._emitters = placements, emitters
-        self.stats = dict(meshes=meshes, materials=materials,
-                          world=cache.world_exports > before[2], stale=stale)
+        self.stats = dict(meshes=meshes, meshes_changed=cache.meshes.changed - before[3],
+                          materials=materials, world=cache.world_exports > before[2],
+                          stale=stale)
         return scene, region, report, stale
 
     def _too_much_garbage(self) -> bool:
