@@ -39,6 +39,13 @@ class PixelFilter:
             self.support = 3.0 * self.width  # and triples it for the Gaussian
         else:
             self.support = self.width
+        # The sampling table, built once: the profile's mean over the
+        # support and the mixture's cumulative distribution on a grid.
+        self._grid = np.linspace(-self.support / 2, self.support / 2, TABLE_SIZE + 1)
+        self._mean = self.profile(self._grid).mean()
+        g = self._density(self._grid)
+        cdf = np.concatenate([[0.0], np.cumsum(0.5 * (g[1:] + g[:-1]))])
+        self._cdf = cdf / cdf[-1]
 
     def profile(self, x: np.ndarray) -> np.ndarray:
         """1-D filter value at offsets x (pixels) inside the support."""
@@ -54,10 +61,7 @@ class PixelFilter:
         uniform u in [0, 1)."""
         if self.kind == "BOX":
             return (u - 0.5) * self.support
-        x = np.linspace(-self.support / 2, self.support / 2, TABLE_SIZE + 1)
-        g = self._density(x)
-        cdf = np.concatenate([[0.0], np.cumsum(0.5 * (g[1:] + g[:-1]))])
-        return np.interp(u, cdf / cdf[-1], x)
+        return np.interp(u, self._cdf, self._grid)
 
     def sample_weight(self, x: np.ndarray) -> np.ndarray:
         """f(x) / density(x) of offsets drawn by `sample` (up to a constant
@@ -69,5 +73,4 @@ class PixelFilter:
     def _density(self, x: np.ndarray) -> np.ndarray:
         """The sampling density at x, up to a constant factor: the profile
         over its mean on the support, mixed with a constant."""
-        grid = np.linspace(-self.support / 2, self.support / 2, TABLE_SIZE + 1)
-        return (1 - UNIFORM_SHARE) * self.profile(x) / self.profile(grid).mean() + UNIFORM_SHARE
+        return (1 - UNIFORM_SHARE) * self.profile(x) / self._mean + UNIFORM_SHARE
