@@ -26,11 +26,13 @@ from .prepared import PreparedScene
 
 
 def sum_by(index: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
-    """Sums of values (K,) or (K, C) over index (K,) in [0, n): (n,) or (n, C)."""
+    """Sums of values (K,) or (K, ...) over index (K,) in [0, n): (n,) or
+    (n, ...)."""
     if values.ndim == 1:
         return np.bincount(index, weights=values, minlength=n)
-    return np.stack([np.bincount(index, weights=values[:, c], minlength=n)
-                     for c in range(values.shape[1])], axis=1)
+    flat = values.reshape(len(values), int(np.prod(values.shape[1:])))
+    return np.stack([np.bincount(index, weights=flat[:, c], minlength=n)
+                     for c in range(flat.shape[1])], axis=1).reshape(n, *values.shape[1:])
 
 
 def sum_by_group(index: np.ndarray, group: np.ndarray, values: np.ndarray, n: int,
@@ -94,15 +96,12 @@ def _light_sum(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight
         return dict(rgb=np.zeros((n, 3)), cut=zero, bound=zero, rays=zero, max_cut=0,
                     groups=np.zeros((n, k, 3)) if k else None, seconds=seconds)
 
-    def per_pixel_groups(values):
-        return None if values is None else sum_by(slot, values.reshape(len(slot), -1),
-                                                   n).reshape(n, k, 3)
-
     if method == "EXACT":
         radiance, rays, split = shade_exact(points, p.light_arrays, p.tracer, k)
         rgb, rays = sum_by(slot, radiance, n), sum_by(slot, rays.astype(np.float64), n)
         cut = sum_by(slot, np.full(len(points), float(len(p.lights))), n)
-        bound, max_cut, groups = np.zeros(n), len(p.lights), per_pixel_groups(split)
+        bound, max_cut = np.zeros(n), len(p.lights)
+        groups = None if split is None else sum_by(slot, split, n)
     elif method == "LIGHTCUTS":
         res = shade_lightcuts(points, weight * floor, p.light_arrays, p.light_nodes, p.tree,
                               p.tracer, p.settings.cut, k)
@@ -110,7 +109,7 @@ def _light_sum(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight
         cut = sum_by(slot, res.cut_size.astype(np.float64), n)
         rays = sum_by(slot, res.shadow_rays.astype(np.float64), n)
         max_cut = int(res.cut_size.max(initial=0))
-        groups = per_pixel_groups(res.light_groups)
+        groups = None if res.light_groups is None else sum_by(slot, res.light_groups, n)
     else:
         rgb, cut, bound, rays, max_cut, groups = _mdlc(p, points, slot, weight, n, seconds)
     seconds["lights_sum"] = time.perf_counter() - t0
@@ -165,8 +164,7 @@ def _mdlc(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.
                                     res.shadow_rays]):
             out[i] = out[i] + sum_by(pixel, values.astype(np.float64), n)
         if k:
-            groups = groups + sum_by(pixel, res.light_groups.reshape(len(pixel), -1),
-                                     n).reshape(n, k, 3)
+            groups = groups + sum_by(pixel, res.light_groups, n)
         max_cut = max(max_cut, int(out[1].max(initial=0)))
     return (*out, max_cut, groups)
 
