@@ -157,13 +157,13 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
         scene = depsgraph.scene
         keep = (scene.render.use_persistent_data and not self.is_preview
                 and not motion_blur(scene, depsgraph.view_layer))
-        sync = getattr(self, "persistent", None) if keep else None
         if not keep:
-            self.persistent = None
-        if sync is None and keep:
-            sync = self.persistent = SceneSync()
-            self.persistent_renderer = None
+            self.persistent = self.persistent_renderer = None
+        elif getattr(self, "persistent", None) is None:
+            self.persistent, self.persistent_renderer = SceneSync(), None
+        sync = self.persistent
         if sync is not None:
+            # Until a preparation succeeded, every update is unknown: export all.
             first = self.persistent_renderer is None
             core_scene, region, report, stale = sync.export(
                 depsgraph, None if first else depsgraph.updates)
@@ -200,9 +200,9 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
                 return
         region, view = context.region, context.region_data
         session.view = _view_key(region, view)
-        camera = view_camera(view.window_matrix, view.view_matrix, region.width, region.height)
         try:
-            scene, _, report, stale = session.sync.export(depsgraph, updates, camera)
+            scene, _, report, stale = session.sync.export(depsgraph, updates,
+                                                          _region_camera(region, view))
         except Exception as e:  # shown in the viewport's header, as a final render would
             if not isinstance(e, ExportError):
                 traceback.print_exc()
@@ -212,9 +212,7 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
             return
         for w in report.warnings:
             print(f"MDLC viewport: {w}")
-        s = depsgraph.scene.mdlc
-        session.submit(scene, stale, preview_settings(depsgraph.scene), s.preview_time_limit,
-                       s.use_viewport_denoising)
+        _submit(session, scene, stale, depsgraph.scene)
 
     def view_draw(self, context, depsgraph):
         session = getattr(self, "session", None)
@@ -224,12 +222,8 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
         key = _view_key(region, view)
         if key != session.view and session.scene is not None:
             session.view = key
-            camera = view_camera(view.window_matrix, view.view_matrix, region.width,
-                                 region.height)
-            s = depsgraph.scene.mdlc
-            session.submit(replace(session.scene, camera=camera), (),
-                           preview_settings(depsgraph.scene), s.preview_time_limit,
-                           s.use_viewport_denoising)
+            _submit(session, replace(session.scene, camera=_region_camera(region, view)), (),
+                    depsgraph.scene)
         frame = session.frame
         if session.error is not None:
             self.update_stats("", session.error)
@@ -303,6 +297,19 @@ def _redraw_rendered_views():
                 if area.type == "VIEW_3D" and area.spaces.active.shading.type == "RENDERED":
                     area.tag_redraw()
     return REDRAW_EVERY if any(s.busy for s in sessions) else None
+
+
+def _region_camera(region, view) -> mdlc_core.Camera:
+    """The camera of a 3D view's region (its projection and view matrices)."""
+    return view_camera(view.window_matrix, view.view_matrix, region.width, region.height)
+
+
+def _submit(session, core_scene, stale, bscene):
+    """Hand a core scene to the viewport's session at preview quality, with
+    the scene's viewport time limit and denoising."""
+    s = bscene.mdlc
+    session.submit(core_scene, stale, preview_settings(bscene), s.preview_time_limit,
+                   s.use_viewport_denoising)
 
 
 def _view_key(region, view) -> tuple:

@@ -29,7 +29,6 @@ class Dirty:
     objects: set = field(default_factory=set)
     materials: set | None = field(default_factory=set)
     world: bool = False
-    any: bool = False
 
 
 def dirty(updates) -> Dirty:
@@ -38,7 +37,6 @@ def dirty(updates) -> Dirty:
     update: the instance walk sees it, nothing is converted."""
     d = Dirty()
     for update in updates:
-        d.any = True
         ident = update.id
         original = ident.original if ident.original is not None else ident
         if isinstance(ident, bpy.types.Object):
@@ -80,7 +78,6 @@ class SceneSync:
         self.cache = ExportCache()
         self._placements = None
         self._emitters = None
-        self._mesh_count = 0
         self.stats = {}
 
     def export(self, depsgraph, updates=None, camera=None):
