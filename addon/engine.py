@@ -10,7 +10,7 @@ from mdlc_core.settings import CutSettings, LightSampling, VPLSettings
 
 from . import denoise, passes
 from .export import ExportError, export_scene
-from .export.camera import view_camera
+from .export.camera import camera_view_depth_of_field, view_camera
 from .export.objects import motion_blur
 from .export.sync import SceneSync
 from .properties import PREVIEW
@@ -175,7 +175,8 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
             last_render["warnings"] = list(report.warnings)
         self.update_stats("", "MDLC | Preparing scene")
         settings = (replace(preview_settings(scene), region=region) if self.is_preview
-                    else render_settings(scene, region))
+                    else replace(render_settings(scene, region),
+                                 light_passes=passes.wants_light_passes(depsgraph.view_layer)))
         if sync is None:
             return mdlc_core.Renderer(core_scene, settings)
         renderer = mdlc_core.Renderer(core_scene, settings,
@@ -202,7 +203,8 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
         session.view = _view_key(region, view)
         try:
             scene, _, report, stale = session.sync.export(depsgraph, updates,
-                                                          _region_camera(region, view))
+                                                          _region_camera(region, view,
+                                                                         depsgraph))
         except Exception as e:  # shown in the viewport's header, as a final render would
             if not isinstance(e, ExportError):
                 traceback.print_exc()
@@ -222,8 +224,8 @@ class MDLCRenderEngine(bpy.types.RenderEngine):
         key = _view_key(region, view)
         if key != session.view and session.scene is not None:
             session.view = key
-            _submit(session, replace(session.scene, camera=_region_camera(region, view)), (),
-                    depsgraph.scene)
+            camera = _region_camera(region, view, depsgraph)
+            _submit(session, replace(session.scene, camera=camera), (), depsgraph.scene)
         frame = session.frame
         if session.error is not None:
             self.update_stats("", session.error)
@@ -299,9 +301,13 @@ def _redraw_rendered_views():
     return REDRAW_EVERY if any(s.busy for s in sessions) else None
 
 
-def _region_camera(region, view) -> mdlc_core.Camera:
-    """The camera of a 3D view's region (its projection and view matrices)."""
-    return view_camera(view.window_matrix, view.view_matrix, region.width, region.height)
+def _region_camera(region, view, depsgraph) -> mdlc_core.Camera:
+    """The camera of a 3D view's region (its projection and view matrices),
+    in camera view with the scene camera's depth of field."""
+    camera = view_camera(view.window_matrix, view.view_matrix, region.width, region.height)
+    if view.view_perspective == "CAMERA":
+        camera = camera_view_depth_of_field(camera, depsgraph)
+    return camera
 
 
 def _submit(session, core_scene, stale, bscene):

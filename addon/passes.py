@@ -3,9 +3,14 @@ Blender's render result (rows bottom-up, float32, flattened). Pass names
 are Blender's own for the running version (pass_name)."""
 import bpy
 import numpy as np
+from mdlc_core.passes import light_pass_images
 
 #: Blender 5.0 renamed these passes (Cycles writes the new names from 5.0).
-RENAMED_IN_5 = {"DiffCol": "Diffuse Color", "Emit": "Emission", "Env": "Environment"}
+RENAMED_IN_5 = {"DiffCol": "Diffuse Color", "Emit": "Emission", "Env": "Environment",
+                "DiffDir": "Diffuse Direct", "DiffInd": "Diffuse Indirect",
+                "GlossDir": "Glossy Direct", "GlossInd": "Glossy Indirect",
+                "GlossCol": "Glossy Color", "TransDir": "Transmission Direct",
+                "TransInd": "Transmission Indirect", "TransCol": "Transmission Color"}
 
 
 def pass_name(name: str) -> str:
@@ -14,12 +19,23 @@ def pass_name(name: str) -> str:
 
 
 # (Blender pass name before 5.0, channels, channel ids, type, view-layer flag,
-# output field)
+# output field: a RenderOutput field or a mdlc_core.passes.LIGHT_PASSES name)
+LIGHT_PASSES = (
+    ("DiffDir", 3, "RGB", "COLOR", "use_pass_diffuse_direct", "diffuse_direct"),
+    ("DiffInd", 3, "RGB", "COLOR", "use_pass_diffuse_indirect", "diffuse_indirect"),
+    ("GlossDir", 3, "RGB", "COLOR", "use_pass_glossy_direct", "glossy_direct"),
+    ("GlossInd", 3, "RGB", "COLOR", "use_pass_glossy_indirect", "glossy_indirect"),
+    ("GlossCol", 3, "RGB", "COLOR", "use_pass_glossy_color", "glossy_color"),
+    ("TransDir", 3, "RGB", "COLOR", "use_pass_transmission_direct", "transmission_direct"),
+    ("TransInd", 3, "RGB", "COLOR", "use_pass_transmission_indirect", "transmission_indirect"),
+    ("TransCol", 3, "RGB", "COLOR", "use_pass_transmission_color", "transmission_color"),
+)
 PASSES = (
     ("Combined", 4, "RGBA", "COLOR", None, "combined"),
     ("Depth", 1, "Z", "VALUE", "use_pass_z", "depth"),
     ("Normal", 3, "XYZ", "VECTOR", "use_pass_normal", "normal"),
     ("DiffCol", 3, "RGB", "COLOR", "use_pass_diffuse_color", "diffuse_color"),
+    *LIGHT_PASSES,
     ("Emit", 3, "RGB", "COLOR", "use_pass_emit", "emission"),
     ("Env", 3, "RGB", "COLOR", "use_pass_environment", "environment"),
     ("Gather Points", 1, "X", "VALUE", "mdlc.use_pass_gather_points", "gather_points"),
@@ -38,6 +54,13 @@ def _enabled(view_layer, flag) -> bool:
 
 
 NOISY = "Noisy Image"  # Combined before denoising, as Cycles names it
+
+
+def wants_light_passes(view_layer) -> bool:
+    """Whether the view layer asks for a diffuse, glossy or transmission
+    light or colour pass (the core then splits its sums:
+    RenderSettings.light_passes)."""
+    return any(_enabled(view_layer, flag) for *_, flag, _ in LIGHT_PASSES)
 
 
 def register_passes(engine, scene, view_layer):
@@ -75,6 +98,16 @@ def nonfinite_warning(stats) -> str | None:
             "This is a bug in MDLC: please report it with the scene")
 
 
+def _images(output) -> dict:
+    """{output field: image} of a RenderOutput: its fields and, when it was
+    rendered with light passes, those divided by their colours as Cycles
+    stores them (mdlc_core.passes.light_pass_images)."""
+    images = {field: getattr(output, field, None) for *_, field in PASSES}
+    if output.light_passes is not None:
+        images.update(light_pass_images(output))
+    return images
+
+
 def write_passes(result, output, extra=None):
     """Copy every pass present in the result's first layer from the core's
     RenderOutput, and those of `extra` ({pass name: (H, W, C) array}).
@@ -82,8 +115,9 @@ def write_passes(result, output, extra=None):
     core has counted them (RenderStats.nonfinite, reported by the engine
     with nonfinite_warning)."""
     layer = result.layers[0]
-    arrays = [(pass_name(name), channels, getattr(output, field))
-              for name, channels, _, _, _, field in PASSES]
+    images = _images(output)
+    arrays = [(pass_name(name), channels, images[field])
+              for name, channels, _, _, _, field in PASSES if images[field] is not None]
     arrays += [(name, a.shape[-1], a) for name, a in (extra or {}).items()]
     for name, channels, array in arrays:
         p = layer.passes.find_by_name(name, "") if hasattr(layer.passes, "find_by_name") else None

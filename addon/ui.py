@@ -256,8 +256,11 @@ class MDLC_PT_passes(_MDLCPanel, bpy.types.Panel):
         col.prop(vl, "use_pass_combined")
         col.prop(vl, "use_pass_z")
         col.prop(vl, "use_pass_normal")
-        col = layout.column(heading="Light")
-        col.prop(vl, "use_pass_diffuse_color", text="Diffuse Color")
+        for heading in ("Diffuse", "Glossy", "Transmission"):  # as Cycles lays them out
+            col = layout.column(heading=heading, align=True)
+            for part in ("Direct", "Indirect", "Color"):
+                col.prop(vl, f"use_pass_{heading.lower()}_{part.lower()}", text=part)
+        col = layout.column(heading="Other", align=True)
         col.prop(vl, "use_pass_emit", text="Emission")
         col.prop(vl, "use_pass_environment")
         col = layout.column(heading="Lightcuts")

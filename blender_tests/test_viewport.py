@@ -13,7 +13,9 @@ from mathutils import Vector
 
 import harness
 from addon.engine import preview_settings
-from addon.export.camera import export_camera, view_camera
+from addon.export.camera import (camera_view_depth_of_field, export_camera,
+                                 export_depth_of_field, view_camera)
+from addon.export.report import Report
 from addon.export.sync import SceneSync
 from addon.viewport import ViewportSession, coarse_divisor
 from mdlc_core.camera.model import CameraModel
@@ -41,6 +43,35 @@ def test_view_camera_casts_the_rays_of_the_scene_camera(kind):
     x, y = np.meshgrid(np.linspace(0, W, 7), np.linspace(0, H, 5))
     for a, b in zip(got.generate_rays(x.ravel(), y.ravel()),
                     expected.generate_rays(x.ravel(), y.ravel())):
+        np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-5)
+
+
+def test_camera_view_renders_the_scene_camera_depth_of_field():
+    """In camera view the viewport's camera has the scene camera's lens:
+    the same rays through the same lens samples as the final render's,
+    though the region is zoomed (its projection's focal length is not the
+    lens's)."""
+    scene = harness.factory_scene((W, H))
+    dof = scene.camera.data.dof
+    dof.use_dof, dof.focus_distance, dof.aperture_fstop, dof.aperture_blades = True, 4.0, 0.8, 5
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    expected = export_camera(scene, scene.camera, W, H)
+    export_depth_of_field(expected, scene.camera, depsgraph, Report())
+    ob = scene.camera
+    window = ob.calc_matrix_camera(depsgraph, x=W, y=H)
+    window[0][0] *= 2.0  # the camera frame zoomed in the region
+    window[1][1] *= 2.0
+    zoomed = view_camera(window, ob.matrix_world.inverted(), W, H)
+    assert zoomed.lens == pytest.approx(2 * ob.data.lens)
+    got = camera_view_depth_of_field(zoomed, depsgraph)
+    assert not zoomed.has_lens and got.has_lens
+    for field in ("aperture_radius", "focus_distance", "aperture_blades"):
+        assert getattr(got, field) == pytest.approx(getattr(expected, field)), field
+    got = camera_view_depth_of_field(_region_camera(scene), depsgraph)
+    x, y = np.meshgrid(np.linspace(0, W, 7), np.linspace(0, H, 5))
+    lens = np.random.default_rng(0).random((x.size, 2))
+    for a, b in zip(CameraModel(got).generate_rays(x.ravel(), y.ravel(), lens),
+                    CameraModel(expected).generate_rays(x.ravel(), y.ravel(), lens)):
         np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-5)
 
 

@@ -1,8 +1,10 @@
 """Scene camera and render resolution -> mdlc_core.Camera."""
+from dataclasses import replace
+
 import numpy as np
 from mdlc_core.scene import Camera
 
-from .report import ExportError
+from .report import ExportError, Report
 
 
 def render_size(scene) -> tuple[int, int]:
@@ -67,7 +69,8 @@ def export_depth_of_field(camera: Camera, camera_object, depsgraph, report) -> N
         target = dof.focus_object.evaluated_get(depsgraph).matrix_world.translation
         view = -m[:3, 2] / max(np.linalg.norm(m[:3, 2]), 1e-30)
         distance = abs(float(np.dot(view, np.array(target) - m[:3, 3])))
-    camera.aperture_radius = camera.lens * 1e-3 / (2.0 * max(dof.aperture_fstop, 1e-5))
+    lens = camera_object.data.lens  # mm; a camera view's zoom is not the lens's
+    camera.aperture_radius = lens * 1e-3 / (2.0 * max(dof.aperture_fstop, 1e-5))
     camera.focus_distance = max(distance, 1e-5)
     camera.aperture_blades = dof.aperture_blades if dof.aperture_blades >= 3 else 0
     camera.aperture_rotation = dof.aperture_rotation
@@ -79,8 +82,8 @@ def view_camera(window_matrix, view_matrix, width: int, height: int) -> Camera:
     `view_matrix`, OpenGL conventions, rows as in mathutils) of width x
     height pixels: perspective or orthographic as the projection is, with
     its clip range, off-centre shift and, in camera view, the zoom and
-    offset of the camera frame inside the region. Depth of field is not
-    rendered in the viewport."""
+    offset of the camera frame inside the region; no depth of field
+    (camera_view_depth_of_field adds the scene camera's in camera view)."""
     p = np.array(window_matrix, np.float64)
     aspect = width / height
     ortho = abs(p[3, 3] - 1.0) < 1e-9 and abs(p[3, 2]) < 1e-9
@@ -95,3 +98,15 @@ def view_camera(window_matrix, view_matrix, width: int, height: int) -> Camera:
     return Camera(matrix=np.linalg.inv(np.array(view_matrix, np.float64)), width=width,
                   height=height, sensor_width=36.0, sensor_fit="HORIZONTAL",
                   clip_start=float(near), clip_end=float(far), **kind)
+
+
+def camera_view_depth_of_field(camera: Camera, depsgraph) -> Camera:
+    """A 3D view's camera (view_camera) looking through the scene camera
+    with that camera's depth of field, as Cycles' viewport renders it in
+    camera view (its warnings are the final render's to give)."""
+    obj = depsgraph.scene.camera
+    if obj is None or obj.type != "CAMERA":
+        return camera
+    camera = replace(camera)
+    export_depth_of_field(camera, obj.evaluated_get(depsgraph), depsgraph, Report())
+    return camera

@@ -67,7 +67,8 @@ class RenderSettings:
     Blender's pixel filter (width in pixels); region: (x0, y0, x1, y1) raster
     pixels to render (border), None for the full frame; pairs_per_band,
     max_band_pixels, max_band_gathers: the unit of work between progress
-    updates and cancel checks."""
+    updates and cancel checks; light_passes: also split the light into
+    Cycles' diffuse, glossy and transmission passes (passes.py)."""
     method: str = "MDLC"
     exact_below: int = 512
     cut: CutSettings = field(default_factory=CutSettings)
@@ -82,3 +83,4 @@ class RenderSettings:
     max_band_pixels: int = 4096
     max_band_gathers: int = 1 << 17
     seed: int = 0
+    light_passes: bool = False

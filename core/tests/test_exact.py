@@ -46,7 +46,7 @@ def test_vectorised_sum_equals_per_pair_loop(glossy):
     coef = rng.uniform(0.01, 0.2, (n, 3 if glossy else 1, 3))
     points = ShadingPoints(pos, normal, normal, wo, rng.uniform(0.05, 0.5, n), coef)
     gp, lp = gather_points(points), light_arrays(lights)
-    fast, _, _ = shade_exact(points, lp, tracer)
+    fast = shade_exact(points, lp, tracer).radiance
     slow = np.zeros((n, 3))
     for j in range(n):
         for i in range(len(lights)):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import mdlc_core as m
-from mdlc_core.lights.vpl import VPL_SOURCE
+from mdlc_core.lights.points import VPL_SOURCE
 from mdlc_core.renderer.prepared import PreparedScene
 from mdlc_core.settings import VPLSettings
 from scenes import floor_scene, integrating_sphere, many_lights_scene, plane, translate

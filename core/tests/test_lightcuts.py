@@ -187,7 +187,7 @@ def test_lightcuts_at_points_against_exact():
     points.position[:, 2] = 0.0
     points.normal[:] = points.geometric_normal[:] = [0, 0, 1]
     floor = np.full(len(points), 1e-5)
-    exact = shade_exact(points, r.light_arrays, r.tracer)[0] @ LUMINANCE
+    exact = shade_exact(points, r.light_arrays, r.tracer).radiance @ LUMINANCE
     assert (exact > 0).all()
     for max_cut in (300, 4000):
         settings = CutSettings(max_cut=max_cut)

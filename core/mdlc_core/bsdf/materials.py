@@ -8,7 +8,7 @@ import numpy as np
 
 from ..scene import LUMINANCE, Scene
 from . import textures
-from .microfacet import ALPHA_MIN, directional_albedo
+from .microfacet import ALPHA_MIN, lobe_albedo
 
 DEFAULT_SPECULAR = 0.04  # Principled defaults: IOR 1.5, Specular IOR Level 0.5
 SHARP_ROUGHNESS = 0.05  # below it a mirror or glass is perfectly specular
@@ -21,12 +21,15 @@ class SurfaceLobes:
     Lambertian base (already scaled by what the specular layer reflects);
     f0 (N, 3) and white (N,) weight the specular terms s(1 - k) and s k
     (microfacet.lobe_terms); alpha (N,) GGX roughness; glossy (N,) bool,
-    whether the point has a specular lobe at all."""
+    whether the point has a specular lobe at all; glossy_color (N, 3) the
+    specular lobe's directional albedo, F0 A + white B (Cycles' Glossy
+    Color)."""
     diffuse: np.ndarray
     f0: np.ndarray
     white: np.ndarray
     alpha: np.ndarray
     glossy: np.ndarray
+    glossy_color: np.ndarray
 
 
 class MaterialTable:
@@ -89,7 +92,8 @@ class MaterialTable:
         spec = self.specular[mat]
         alpha = self.alpha[mat]
         f0_dielectric = spec[:, None] * self.tint[mat]
-        layer = directional_albedo(cos_o, alpha, f0_dielectric @ LUMINANCE)
+        a, b = lobe_albedo(cos_o, alpha)
+        layer = np.clip((f0_dielectric @ LUMINANCE) * a + b, 0.0, 1.0)
         layer = np.where(spec > 0, layer, 0.0)[:, None]
         diffuse = (1.0 - metal) * base * (1.0 - layer)
         f0 = (1.0 - metal) * f0_dielectric + metal * base
@@ -98,4 +102,5 @@ class MaterialTable:
         # continue through them (gather/eye.py) and light paths end there.
         rough = (self.kind[mat] == ROUGH)[:, None]
         diffuse, f0, white = diffuse * rough, f0 * rough, white * rough[:, 0]
-        return SurfaceLobes(diffuse, f0, white, alpha, white > 0)
+        return SurfaceLobes(diffuse, f0, white, alpha, white > 0,
+                            f0 * a[:, None] + (white * b)[:, None])

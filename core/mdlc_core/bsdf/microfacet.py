@@ -117,8 +117,9 @@ def _albedo_table():
     return (weight * (1.0 - k)).mean(-1), (weight * k).mean(-1)
 
 
-def directional_albedo(cos_o, alpha, f0):
-    """E(n . wo) of the lobe (N,) for F0 (N,) (luminance), bilinear in the table."""
+def lobe_albedo(cos_o, alpha):
+    """(A, B) (N,) of the lobe at n . wo = cos_o (N,) and roughness alpha
+    (N,), bilinear in the table: its directional albedo is F0 A + white B."""
     a_tab, b_tab = _albedo_table()
     x = np.clip(cos_o * _TABLE - 0.5, 0, _TABLE - 1.0)
     y = np.clip(np.sqrt(alpha) * _TABLE - 0.5, 0, _TABLE - 1.0)
@@ -128,4 +129,5 @@ def directional_albedo(cos_o, alpha, f0):
     def lerp(t):
         return ((t[x0, y0] * (1 - fy) + t[x0, y0 + 1] * fy) * (1 - fx)
                 + (t[x0 + 1, y0] * (1 - fy) + t[x0 + 1, y0 + 1] * fy) * fx)
-    return np.clip(f0 * lerp(a_tab) + lerp(b_tab), 0.0, 1.0)
+    return lerp(a_tab), lerp(b_tab)
+

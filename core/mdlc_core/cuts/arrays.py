@@ -15,7 +15,7 @@ import numpy as np
 from ..gather.points import ShadingPoints
 from ..gather.tree import GatherTree
 from ..lights.tree import LightTree
-from ..lights.points import LightPoints
+from ..lights.points import VPL_SOURCE, LightPoints
 from ..bsdf.microfacet import max_k
 from ..sampling import frames
 from ..scene import LUMINANCE
@@ -26,7 +26,8 @@ from ..trace.tracer import surface_steps
 # in two cache lines), columns:
 L_POSITION, L_NORMAL, L_FALLOFF, L_MIN_D2, L_SPREAD_TAN, L_SPREAD_NORM = 0, 3, 6, 7, 8, 9
 L_SPOT_COS, L_SPOT_SMOOTH, L_KIND, L_TIME = 10, 11, 12, 13
-LightArrays = namedtuple("LightArrays", ["point", "spot_to_local", "intensity", "group"])
+LightArrays = namedtuple("LightArrays", ["point", "spot_to_local", "intensity", "group",
+                                         "indirect"])
 # Light-tree nodes: one row of `node` per node (what a pair bound reads),
 # columns:
 N_CENTRE, N_HALF, N_INTENSITY, N_FALLOFF, N_CLAMP, N_CONE_HALF = 0, 3, 6, 9, 10, 11
@@ -34,7 +35,7 @@ N_EMIT, N_DIAGONAL, N_KIND = 12, 13, 14
 LightNodes = namedtuple("LightNodes", ["node", "cone_frame", "child", "rep", "new_id"])
 GatherPoints = namedtuple("GatherPoints", [
     "position", "normal", "geometric_normal", "wo", "alpha", "time", "steps", "terminator",
-    "cutoff"])
+    "cutoff", "chain"])
 GatherNodes = namedtuple("GatherNodes", [
     "lobes", "width", "strength", "weight", "centre", "half", "diagonal", "normal_frame",
     "normal_half", "mirror_frame", "mirror_half", "alpha_lo", "alpha_hi", "spec_scale", "k_max",
@@ -51,7 +52,8 @@ def _i(x):
 
 def light_arrays(lights: LightPoints) -> LightArrays:
     """point (M, 16) float64 with the L_* columns (kind and time as floats),
-    spot_to_local (M, 3, 3), intensity (M, 3), group (M,) light groups."""
+    spot_to_local (M, 3, 3), intensity (M, 3), group (M,) light groups,
+    indirect (M,) int8, 1 for VPLs (their light is indirect light)."""
     point = np.zeros((len(lights), 16))
     point[:, L_POSITION:L_POSITION + 3] = lights.position
     point[:, L_NORMAL:L_NORMAL + 3] = lights.normal
@@ -63,7 +65,8 @@ def light_arrays(lights: LightPoints) -> LightArrays:
     point[:, L_SPOT_SMOOTH] = lights.spot_smooth
     point[:, L_KIND] = lights.kind
     point[:, L_TIME] = lights.time
-    return LightArrays(point, _f(lights.spot_to_local), _f(lights.intensity), _i(lights.group))
+    return LightArrays(point, _f(lights.spot_to_local), _f(lights.intensity), _i(lights.group),
+                       np.ascontiguousarray(lights.source == VPL_SOURCE, np.int8))
 
 
 @jit
@@ -129,7 +132,8 @@ def gather_points(points: ShadingPoints) -> GatherPoints:
                         np.ascontiguousarray(points.time, np.int32),
                         _f(surface_steps(points.position, points.geometric_normal)),
                         _f(points.terminator if smooth else np.zeros((n, 3))),
-                        _f(points.terminator_cutoff if smooth else np.zeros(n)))
+                        _f(points.terminator_cutoff if smooth else np.zeros(n)),
+                        np.ascontiguousarray(points.chain, np.int8))
 
 
 def gather_weight(gather: GatherTree) -> np.ndarray:

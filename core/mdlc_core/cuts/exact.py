@@ -9,7 +9,9 @@ import numpy as np
 from ..gather.points import ShadingPoints
 from ..jit import jit
 from ..trace.tracer import Tracer
+from ..passes import DIFFUSE, GLOSSY, NO_CHAIN, SLOTS
 from .arrays import L_TIME, LightArrays, gather_points
+from .refine import CutResult
 from .pair_terms import pair_term, shadow_ray
 
 PAIRS_PER_BLOCK = 1 << 18
@@ -47,12 +49,15 @@ def _block_rays(gp, lp, lobes, a, b, u, origin, direction, tmax, time, pair):
 
 
 @jit
-def _block_sum(coefficient, intensity, group, a, b, u, occluded, pair, n, out, rays,
-               out_groups):
+def _block_sum(coefficient, intensity, group, chain, indirect, a, b, u, occluded, pair, n, out,
+               rays, out_groups, out_passes):
     """out[j] += sum over visible lights i and lobes l of coefficient[j, l]
     x intensity[i] x u[pair (j, i), l], and the same into out_groups[j,
-    group[i]] when there are groups; rays[j] counts the shadow rays."""
+    group[i]] when there are groups and into out_passes[j, slot] (by the
+    gather point's chain, the lobe and whether i is a VPL, passes.py) when
+    asked for; rays[j] counts the shadow rays."""
     split = out_groups.shape[0] > 0
+    passes = out_passes.shape[0] > 0
     m = len(intensity)
     for r in range(n):
         k = pair[r]
@@ -63,39 +68,52 @@ def _block_sum(coefficient, intensity, group, a, b, u, occluded, pair, n, out, r
         for i in range(m):
             k = (j - a) * m + i
             g = group[i] if split else -1
+            ind = 1 if indirect[i] or chain[j] != NO_CHAIN else 0
             for lobe in range(u.shape[1]):
                 if u[k, lobe] > 0.0:
+                    kind = chain[j] if chain[j] != NO_CHAIN else (DIFFUSE if lobe == 0 else GLOSSY)
                     for c in range(3):
                         value = coefficient[j, lobe, c] * intensity[i, c] * u[k, lobe]
                         out[j, c] += value
                         if g >= 0:
                             out_groups[j, g, c] += value
+                        if passes:
+                            out_passes[j, kind * 2 + ind, c] += value
 
 
-def shade_exact(points: ShadingPoints, lp: LightArrays, tracer: Tracer,
-                light_groups: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """Radiance (P, 3) reaching the eye from the gather points through every
-    light point of lp (cuts/arrays.light_arrays), the shadow rays traced
-    for each (P,), in blocks of about PAIRS_PER_BLOCK pairs (one Embree
-    batch each), and with light_groups > 0 the radiance of each group
-    (P, light_groups, 3) (else None)."""
+def shade_exact(points: ShadingPoints, lp: LightArrays, tracer: Tracer, light_groups: int = 0,
+                light_passes: bool = False) -> CutResult:
+    """Every light point of lp (cuts/arrays.light_arrays) for every gather
+    point, in blocks of about PAIRS_PER_BLOCK pairs (one Embree batch
+    each), as a CutResult per gather point: radiance (P, 3), the pairs
+    (cut_size, all M), error bound 0, shadow rays, and, with light_groups >
+    0, the radiance of each group and, with light_passes, of each light
+    pass."""
     n, m = len(points), len(lp.point)
     out = np.zeros((n, 3))
     rays = np.zeros(n, np.int64)
     out_groups = np.zeros((n if light_groups else 0, max(1, light_groups), 3))
-    if n == 0 or m == 0:
-        return out, rays, out_groups if light_groups else None
+    out_passes = np.zeros((n if light_passes else 0, SLOTS, 3))
+    if n and m:
+        _sum_blocks(points, lp, tracer, out, rays, out_groups, out_passes)
+    return CutResult(out, np.full(n, m, np.int64), np.zeros(n), rays,
+                     out_groups if light_groups else None, out_passes if light_passes else None)
+
+
+def _sum_blocks(points, lp, tracer, out, rays, out_groups, out_passes):
+    """Add every block of pairs into out, rays, out_groups and out_passes."""
     gp = gather_points(points)
     coefficient = np.ascontiguousarray(points.coefficient, np.float64)
+    m = len(lp.point)
     block = max(1, PAIRS_PER_BLOCK // m)
     size = block * m
     u = np.zeros((size, points.lobes))
     origin, direction = np.zeros((size, 3), np.float32), np.zeros((size, 3), np.float32)
-    tmax, time, pair = np.zeros(size, np.float32), np.zeros(size, np.int32), np.zeros(size, np.int64)
-    for a in range(0, n, block):
-        b = min(n, a + block)
+    tmax, time = np.zeros(size, np.float32), np.zeros(size, np.int32)
+    pair = np.zeros(size, np.int64)
+    for a in range(0, len(points), block):
+        b = min(len(points), a + block)
         k = _block_rays(gp, lp, points.lobes, a, b, u, origin, direction, tmax, time, pair)
         occluded = tracer.occluded(origin[:k], direction[:k], tmax[:k], time[:k])
-        _block_sum(coefficient, lp.intensity, lp.group, a, b, u, occluded, pair, k, out, rays,
-                   out_groups)
-    return out, rays, out_groups if light_groups else None
+        _block_sum(coefficient, lp.intensity, lp.group, gp.chain, lp.indirect, a, b, u, occluded,
+                   pair, k, out, rays, out_groups, out_passes)

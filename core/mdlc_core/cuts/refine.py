@@ -34,6 +34,7 @@ from ..gather.points import ShadingPoints
 from ..gather.tree import GatherTree, point_trees
 from ..jit import inline, jit
 from ..lights.tree import LightTree
+from ..passes import DIFFUSE, GLOSSY, NO_CHAIN, SLOTS
 from ..scene import LUMINANCE
 from ..settings import CutSettings
 from ..trace.tracer import Tracer
@@ -49,10 +50,10 @@ IN_HEAP, IN_FLIGHT = 1, 2  # record flags
 
 CutConfig = namedtuple("CutConfig", [
     "error_ratio", "floor", "pixel_pairs", "max_cut", "roots", "luminance", "light_sets",
-    "gather_sets", "pending", "splits", "groups"])
+    "gather_sets", "pending", "splits", "groups", "passes"])
 CutState = namedtuple("CutState", [
     # per group
-    "total", "cut", "rays", "error", "group_total",
+    "total", "cut", "rays", "error", "group_total", "pass_total",
     # per window slot
     "group", "pending", "heap_len", "free_len", "fresh",
     # per slot region (slot x cap)
@@ -70,23 +71,29 @@ class CutResult:
     of |radiance - exact| in luminance); shadow_rays traced for it;
     light_groups (G, K, 3) the part of radiance of each of K light groups
     (each pair's estimate counts in its representative's group), None
-    without groups."""
+    without groups; light_passes (G, passes.SLOTS, 3) the part of radiance
+    of each light pass (each lobe's estimate counts in the pass of its
+    gather representative's chain and its light representative: VPLs are
+    indirect), None unless asked for."""
     radiance: np.ndarray
     cut_size: np.ndarray
     error_bound: np.ndarray
     shadow_rays: np.ndarray
     light_groups: np.ndarray | None = None
+    light_passes: np.ndarray | None = None
 
 
 def new_state(groups: int, window: int, cap: int, lobes: int, roots: int,
-              light_groups: int = 0) -> CutState:
+              light_groups: int = 0, light_passes: bool = False) -> CutState:
     """Zeroed state for `groups` groups refined `window` at a time, each in
     a region of `cap` records and heap slots, with room for every shadow
-    ray a step can queue, and per group the radiance of each light group."""
+    ray a step can queue, and per group the radiance of each light group
+    and (light_passes) of each light pass."""
     rays = window * (PENDING + roots + 1)
     return CutState(
         np.zeros((groups, 3)), np.zeros(groups, np.int64), np.zeros(groups, np.int64),
         np.zeros(groups), np.zeros((groups if light_groups else 0, max(1, light_groups), 3)),
+        np.zeros((groups if light_passes else 0, SLOTS, 3)),
         np.full(window, -1, np.int64), np.zeros(window, np.int64), np.zeros(window, np.int64),
         np.zeros(window, np.int64), np.zeros(window, np.int64),
         np.zeros(window * cap), np.zeros(window * cap, np.int32),
@@ -145,15 +152,26 @@ def _heap_pop(hb, hr, base, n):
 
 
 @inline
-def _add_contribution(st, cfg, lp, g, gt, a, lt, b, u, sign):
-    """total[g] += sign x sum over lobes of strength_a,l x I_b x u_l, and
-    the same to the light group of the pair's light representative."""
-    k = lp.group[_light_rep(lt, cfg, g, b)] if cfg.groups > 0 else -1
+def _add_contribution(st, cfg, gp, lp, g, gt, a, lt, b, u, sign):
+    """total[g] += sign x sum over lobes of strength_a,l x I_b x u_l, the
+    same to the light group of the pair's light representative and, by
+    lobe, to the light passes of its representatives (passes.py)."""
+    light = _light_rep(lt, cfg, g, b)
+    k = lp.group[light] if cfg.groups > 0 else -1
+    chain, indirect = NO_CHAIN, 0
+    if cfg.passes:
+        chain = gp.chain[_gather_rep(gt, cfg, g, a, light)]
+        indirect = 1 if lp.indirect[light] or chain != NO_CHAIN else 0
     for c in range(3):
         s = 0.0
+        scale = sign * lt.node[b, N_INTENSITY + c]
         for lobe in range(gt.lobes):
-            s += gt.strength[a, lobe, c] * u[lobe]
-        value = sign * s * lt.node[b, N_INTENSITY + c]
+            term = gt.strength[a, lobe, c] * u[lobe]
+            s += term
+            if cfg.passes:
+                kind = chain if chain != NO_CHAIN else (DIFFUSE if lobe == 0 else GLOSSY)
+                st.pass_total[g, kind * 2 + indirect, c] += scale * term
+        value = scale * s
         st.total[g, c] += value
         if k >= 0:
             st.group_total[g, k, c] += value
@@ -264,7 +282,7 @@ def _start(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
             continue
         rec = _alloc(st, s, cap)
         nray = _evaluate(gp, gt, lp, lt, cfg, st, s, g, a, b, rec, nray)
-        _add_contribution(st, cfg, lp, g, gt, a, lt, b, st.rec_u[rec], 1.0)
+        _add_contribution(st, cfg, gp, lp, g, gt, a, lt, b, st.rec_u[rec], 1.0)
         st.cut[g] += 1
         _place(gt, lt, st, s, cap, rec)
     return nray
@@ -281,7 +299,7 @@ def _split(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
     on_gather = gt.left[a] >= 0 and (lt.child[b, 0] < 0 or gather_is_wider(gt, a, lt, b))
     light = _light_rep(lt, cfg, g, b)
     u = st.rec_u[rec]
-    _add_contribution(st, cfg, lp, g, gt, a, lt, b, u, -1.0)
+    _add_contribution(st, cfg, gp, lp, g, gt, a, lt, b, u, -1.0)
     if on_gather:
         first, second = gt.left[a], gt.right[a]
         j = _gather_rep(gt, cfg, g, a, light)
@@ -295,10 +313,10 @@ def _split(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
     st.rec_gather[rec] = ka  # the kept child carries u (and a shadow ray in flight) on
     st.rec_light[rec] = kb
     st.rec_flags[rec] = st.rec_flags[rec] & IN_FLIGHT
-    _add_contribution(st, cfg, lp, g, gt, ka, lt, kb, u, 1.0)
+    _add_contribution(st, cfg, gp, lp, g, gt, ka, lt, kb, u, 1.0)
     other = _alloc(st, s, cap)
     nray = _evaluate(gp, gt, lp, lt, cfg, st, s, g, na, nb, other, nray)
-    _add_contribution(st, cfg, lp, g, gt, na, lt, nb, st.rec_u[other], 1.0)
+    _add_contribution(st, cfg, gp, lp, g, gt, na, lt, nb, st.rec_u[other], 1.0)
     st.cut[g] += 1
     for r in range(2):  # one loop, not two inlined copies of the bound (compile time)
         _place(gt, lt, st, s, cap, rec if r == 0 else other)
@@ -329,8 +347,8 @@ def refine_step(gp, gt, lp, lt, cfg, st, occluded, nprev, cap):
         g = st.group[s]
         if occluded[r]:
             u = st.rec_u[rec]
-            _add_contribution(st, cfg, lp, g, gt, st.rec_gather[rec], lt, st.rec_light[rec], u,
-                              -1.0)
+            _add_contribution(st, cfg, gp, lp, g, gt, st.rec_gather[rec], lt, st.rec_light[rec],
+                              u, -1.0)
             u[:] = 0.0
         if st.rec_flags[rec] == 0:  # exact, out of the heap: done with
             _release(st, s, cap, rec)
@@ -362,7 +380,7 @@ def refine_step(gp, gt, lp, lt, cfg, st, occluded, nprev, cap):
 def shade_cuts(points: ShadingPoints, gather: GatherTree, floor: np.ndarray,
                lights: LightArrays, tree: LightNodes, tracer: Tracer, settings: CutSettings,
                roots: np.ndarray, pixel_pairs: float | None = None,
-               light_groups: int = 0) -> CutResult:
+               light_groups: int = 0, light_passes: bool = False) -> CutResult:
     """Radiance reaching the eye through each group of gather points, by a
     cut through the product of its gather tree and the light tree (tree:
     the light tree's LightNodes, lights: its light points' LightArrays).
@@ -372,17 +390,18 @@ def shade_cuts(points: ShadingPoints, gather: GatherTree, floor: np.ndarray,
     error_ratio x the group's estimate, times min(1, sqrt(pixel_pairs /
     cut size)) when pixel_pairs is given (MDLC). roots (G, K), padded with
     -1, are the light-tree roots each group's cut starts from; light_groups:
-    the number of light groups to split the radiance into (lights.group)."""
+    the number of light groups to split the radiance into (lights.group);
+    light_passes: split it into the light passes too."""
     groups = gather.groups
     gt = gather_nodes(gather)
     cap = settings.max_cut + roots.shape[1] + 1
     window = int(min(max(groups, 1), WINDOW, max(16, WINDOW_BYTES // (cap * (33 + 8 * gt.lobes)))))
-    st = new_state(groups, window, cap, gt.lobes, roots.shape[1], light_groups)
+    st = new_state(groups, window, cap, gt.lobes, roots.shape[1], light_groups, light_passes)
     cfg = CutConfig(float(settings.error_ratio), np.ascontiguousarray(floor, np.float64),
                     float(pixel_pairs or 0.0), int(max(1, settings.max_cut)),
                     np.ascontiguousarray(roots, np.int64), LUMINANCE,
                     np.ascontiguousarray(gt.rep_set % tree.rep.shape[1], np.int64),
-                    int(gt.rep.shape[0]), PENDING, SPLITS, int(light_groups))
+                    int(gt.rep.shape[0]), PENDING, SPLITS, int(light_groups), bool(light_passes))
     gp = gather_points(points)
     occluded = np.zeros(0, np.bool_)
     n = 0
@@ -394,18 +413,20 @@ def shade_cuts(points: ShadingPoints, gather: GatherTree, floor: np.ndarray,
             occluded = tracer.occluded(st.ray_origin[:n], st.ray_direction[:n], st.ray_tmax[:n],
                                        st.ray_time[:n])
     return CutResult(st.total, st.cut, st.error, st.rays,
-                     st.group_total if light_groups else None)
+                     st.group_total if light_groups else None,
+                     st.pass_total if light_passes else None)
 
 
 def shade_lightcuts(points: ShadingPoints, floor: np.ndarray, lights: LightArrays,
                     tree: LightNodes, light_tree: LightTree, tracer: Tracer,
-                    settings: CutSettings, light_groups: int = 0) -> CutResult:
+                    settings: CutSettings, light_groups: int = 0,
+                    light_passes: bool = False) -> CutResult:
     """Lightcuts (2005): one cut through the light tree per gather point
     (results per point), from the trees of light points that exist at the
     point's time instant; floor (P,) as for shade_cuts."""
     return shade_cuts(points, point_trees(points), floor, lights, tree, tracer, settings,
                       roots_at(light_tree, tree.new_id[light_tree.roots], points.time),
-                      light_groups=light_groups)
+                      light_groups=light_groups, light_passes=light_passes)
 
 
 def roots_at(tree: LightTree, roots: np.ndarray, time: np.ndarray) -> np.ndarray:

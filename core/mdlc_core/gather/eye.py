@@ -20,6 +20,7 @@ import numpy as np
 from ..bsdf.materials import MIRROR, ROUGH, MaterialTable
 from ..camera.model import CameraModel
 from ..camera.pixel_filter import PixelFilter
+from ..passes import GLOSSY, NO_CHAIN, TRANSMISSION
 from ..sampling import rng, sobol_02
 from ..trace.geometry import Geometry
 from ..trace.shadow import terminator_offsets
@@ -46,8 +47,13 @@ class EyeSamples:
     hit, trace.shadow.terminator_offsets, and its object's cutoff, 0: off).
     Rays that met mirrors or glass continue: origin, direction, t, hit and
     the hit attributes are of the last segment, throughput (N, 3) the
-    reflectances met on the way; covered (the first ray hit something),
-    pass_normal, pass_albedo, depth and holdout are of the first hit.
+    reflectances met on the way, bounces (N,) how many mirrors and glass
+    surfaces they met and chain (N,) the kind of the first of them
+    (passes.GLOSSY: a mirror or glass reflecting, passes.TRANSMISSION:
+    glass refracting, passes.NO_CHAIN: none); covered (the first ray hit
+    something), pass_normal, pass_albedo, glossy_color,
+    transmission_color (the first hit's colour passes), depth and holdout
+    are of the first hit.
     """
     pixel: np.ndarray
     weight: np.ndarray
@@ -74,6 +80,10 @@ class EyeSamples:
     pass_albedo: np.ndarray
     terminator: np.ndarray
     terminator_cutoff: np.ndarray
+    bounces: np.ndarray
+    chain: np.ndarray
+    glossy_color: np.ndarray
+    transmission_color: np.ndarray
 
 
 def _mix(h: np.ndarray) -> np.ndarray:
@@ -184,10 +194,11 @@ def trace_eye_samples(camera: CameraModel, geometry: Geometry, materials: Materi
         holdout[hit] = geometry.holdout_mask[tri[hit]]
         backface[hit] = f.back[hit]
     first_normal, first_albedo, covered = f.normal.copy(), f.albedo.copy(), hit.copy()
+    chain = _Chain(n, f.gloss)
     throughput = np.ones((n, 3))
     if materials.has_specular:
         o, d, t, hit = _follow_specular(geometry, materials, tracer, f, o, d, t, hit,
-                                        throughput, time, seed)
+                                        throughput, chain, time, seed)
     return EyeSamples(pixel=pixel, weight=np.asarray(weight, np.float64),
                       time=np.zeros(n, np.int32) if time is None else time, hit=hit,
                       covered=covered, origin=o, direction=d, t=np.where(hit, t, np.inf), throughput=throughput,
@@ -195,7 +206,31 @@ def trace_eye_samples(camera: CameraModel, geometry: Geometry, materials: Materi
                       albedo=f.albedo, specular_f0=f.f0, specular_white=f.white, alpha=f.alpha,
                       emission=f.emission, emission_group=f.emission_group, depth=depth, holdout=holdout, backface=backface,
                       pass_normal=first_normal, pass_albedo=first_albedo,
-                      terminator=f.terminator, terminator_cutoff=f.cutoff)
+                      terminator=f.terminator, terminator_cutoff=f.cutoff,
+                      bounces=chain.bounces, chain=chain.kind, glossy_color=chain.glossy,
+                      transmission_color=chain.transmission)
+
+
+class _Chain:
+    """Per ray, the specular bounces followed (EyeSamples.bounces, chain)
+    and the first hit's glossy and transmission colours (N, 3), starting
+    from those of a rough first hit (`glossy`)."""
+
+    def __init__(self, n: int, glossy: np.ndarray):
+        self.bounces = np.zeros(n, np.int32)
+        self.kind = np.full(n, NO_CHAIN, np.int8)
+        self.glossy = glossy.copy()
+        self.transmission = np.zeros((n, 3))
+
+    def bounce(self, rows, kind, glossy, transmission):
+        """Rows met a specular surface, of pass kind `kind` (per row); at
+        the first hit, its colours are glossy and transmission (per row)."""
+        first = self.bounces[rows] == 0
+        r = rows[first]
+        self.kind[r] = kind[first]
+        self.glossy[r] = glossy[first]
+        self.transmission[r] = transmission[first]
+        self.bounces[rows] += 1
 
 
 class _Hits:
@@ -206,6 +241,7 @@ class _Hits:
         self.normal = np.zeros((n, 3))
         self.gnormal = np.zeros((n, 3))
         self.albedo = np.zeros((n, 3))
+        self.gloss = np.zeros((n, 3))
         self.base = np.zeros((n, 3))
         self.f0 = np.zeros((n, 3))
         self.white = np.zeros(n)
@@ -228,6 +264,7 @@ class _Hits:
         lobes = materials.lobes(sh.material, sh.uv, np.einsum("ij,ij->i", sh.normal, -d))
         self.albedo[rows], self.f0[rows], self.white[rows], self.alpha[rows] = (
             lobes.diffuse, lobes.f0, lobes.white, lobes.alpha)
+        self.gloss[rows] = lobes.glossy_color
         self.base[rows] = materials.albedo(sh.material, sh.uv)
         self.emission[rows] = materials.emitted(sh.material)
         self.emission_group[rows] = geometry.tri_group[tri]
@@ -242,14 +279,16 @@ class _Hits:
                                                            sh.geometric_normal[on])
 
 
-def _follow_specular(geometry, materials, tracer, f: _Hits, o, d, t, hit, throughput, time,
-                     seed):
+def _follow_specular(geometry, materials, tracer, f: _Hits, o, d, t, hit, throughput,
+                     chain: _Chain, time, seed):
     """Continue the rays that hit a mirror (Schlick's Fresnel with the base
     colour as F0) or clear glass (dielectric Fresnel: reflected with its
     probability, else refracted and tinted by the base colour), at most
     MAX_SPECULAR_BOUNCES times; rays still on a specular surface then end
-    black. Updates f, throughput (N, 3) in place; returns the rays' last
-    (origin, direction, t, hit)."""
+    black. The colour passes of a first specular hit are what it reflects
+    (glossy) and refracts (transmission) on average. Updates f, throughput
+    (N, 3) and chain in place; returns the rays' last (origin, direction,
+    t, hit)."""
     o, d, t, hit = o.copy(), d.copy(), t.copy(), hit.copy()
     gen = rng(seed + 4099)
     def specular_rows():
@@ -265,10 +304,13 @@ def _follow_specular(geometry, materials, tracer, f: _Hits, o, d, t, hit, throug
         mirror = di + 2.0 * cos_i[:, None] * n
         new_d = mirror
         factor = np.ones((len(rows), 3))
+        pass_kind = np.full(len(rows), GLOSSY, np.int8)
+        glossy_color, transmission_color = np.zeros((len(rows), 3)), np.zeros((len(rows), 3))
         metal = kind[rows] == MIRROR
         if metal.any():
             f0 = f.base[rows[metal]]
             factor[metal] = f0 + (1.0 - f0) * ((1.0 - cos_i[metal]) ** 5)[:, None]
+            glossy_color[metal] = factor[metal]
         glass = ~metal
         if glass.any():
             ior = materials.ior[np.maximum(f.material[rows[glass]], 0)]
@@ -284,6 +326,10 @@ def _follow_specular(geometry, materials, tracer, f: _Hits, o, d, t, hit, throug
             g_dir = np.where(refract[:, None], through, mirror[glass])
             new_d[glass] = g_dir / np.linalg.norm(g_dir, axis=1, keepdims=True)
             factor[glass] = np.where(refract[:, None], f.base[rows[glass]], 1.0)
+            pass_kind[glass] = np.where(refract, TRANSMISSION, GLOSSY)
+            glossy_color[glass] = fresnel[:, None]
+            transmission_color[glass] = (1.0 - fresnel)[:, None] * f.base[rows[glass]]
+        chain.bounce(rows, pass_kind, glossy_color, transmission_color)
         throughput[rows] *= factor
         o[rows] = offset_origins(f.position[rows], f.gnormal[rows], new_d)
         d[rows] = new_d

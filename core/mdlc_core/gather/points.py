@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..passes import NO_CHAIN
 from .eye import EyeSamples
 
 
@@ -19,7 +20,9 @@ class ShadingPoints:
     which of the light tree's representative sets each point uses; time
     (P,) its time instant (shadow rays are traced then); terminator (P, 3)
     and terminator_cutoff (P,): where shadow rays of smooth-shaded surfaces
-    start near the terminator (trace/shadow.py; None: flat, no offset)."""
+    start near the terminator (trace/shadow.py; None: flat, no offset);
+    chain (P,) int8 the kind of the specular bounce the eye ray met first
+    (EyeSamples.chain; passes.NO_CHAIN: none), for the light passes."""
     position: np.ndarray
     normal: np.ndarray
     geometric_normal: np.ndarray
@@ -30,12 +33,15 @@ class ShadingPoints:
     time: np.ndarray | None = None
     terminator: np.ndarray | None = None
     terminator_cutoff: np.ndarray | None = None
+    chain: np.ndarray | None = None
 
     def __post_init__(self):
         if self.rep_set is None:
             self.rep_set = np.zeros(len(self.position), np.int64)
         if self.time is None:
             self.time = np.zeros(len(self.position), np.int32)
+        if self.chain is None:
+            self.chain = np.full(len(self.position), NO_CHAIN, np.int8)
 
     def __len__(self) -> int:
         return len(self.position)
@@ -46,7 +52,8 @@ class ShadingPoints:
                              self.wo[idx], self.alpha[idx], self.coefficient[idx],
                              self.rep_set[idx], self.time[idx],
                              self.terminator[idx] if smooth else None,
-                             self.terminator_cutoff[idx] if smooth else None)
+                             self.terminator_cutoff[idx] if smooth else None,
+                             self.chain[idx])
 
     @property
     def lobes(self) -> int:
@@ -70,4 +77,5 @@ def shading_points(s: EyeSamples, lit: np.ndarray, rep_set: np.ndarray) -> Shadi
     smooth = bool((cutoff > 0).any())
     return ShadingPoints(s.position[lit], s.normal[lit], s.geometric_normal[lit],
                          -s.direction[lit], s.alpha[lit], coefficient, rep_set, s.time[lit],
-                         offset if smooth else None, cutoff if smooth else None)
+                         offset if smooth else None, cutoff if smooth else None,
+                         s.chain[lit])

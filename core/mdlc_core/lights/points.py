@@ -20,6 +20,7 @@ import numpy as np
 OMNI, ORIENTED, DIRECTIONAL = 0, 1, 2
 KINDS = (OMNI, ORIENTED, DIRECTIONAL)
 NO_SPOT = -2.0  # spot_cos_half for points without a cone
+VPL_SOURCE = -3  # LightPoints.source of virtual point lights (indirect light)
 
 
 @dataclass

@@ -34,9 +34,8 @@ from ..settings import VPLSettings
 from ..trace.geometry import Geometry
 from ..trace.surface import surface_hits
 from ..trace.tracer import Tracer, offset_origins, surface_steps
-from .points import DIRECTIONAL, NO_SPOT, OMNI, ORIENTED, LightPoints, make_points
+from .points import DIRECTIONAL, NO_SPOT, OMNI, ORIENTED, VPL_SOURCE, LightPoints, make_points
 
-VPL_SOURCE = -3  # LightPoints.source of virtual point lights
 
 
 def _spot_cones(lights: LightPoints):

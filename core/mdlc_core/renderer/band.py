@@ -14,12 +14,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cuts.exact import shade_exact
-from ..cuts.refine import shade_cuts, shade_lightcuts
+from ..cuts.refine import CutResult, shade_cuts, shade_lightcuts
 from ..gather.eye import lens_samples, pixel_sample_positions, time_samples, trace_eye_samples
 from ..gather.points import ShadingPoints, shading_points
 from ..gather.tree import build_gather_trees
 from ..lights.visible import emitted_radiance
 from ..lights.world import background
+from ..passes import SLOTS, slot as pass_slot
 from ..scene import LUMINANCE
 from .film import BACKGROUND_DEPTH
 from .prepared import PreparedScene
@@ -56,8 +57,11 @@ class BandResult:
     nearest each pixel's centre; light_groups (n, G, 3) the part of rgb of
     each of the scene's G light groups (None without groups); emission,
     environment (n, 3) the part of rgb that eye rays see directly (light
-    shapes and emissive surfaces; the world), also in mirrors and through
-    glass. Over the band: max_cut, the largest cut;
+    shapes and emissive surfaces; the world), not in mirrors or through
+    glass; with RenderSettings.light_passes, light_passes (n,
+    passes.SLOTS, 3) the part of rgb of each light pass, glossy_color and
+    transmission_color (n, 3) the first hits' colours (else None). Over
+    the band: max_cut, the largest cut;
     core_seconds, thread time per stage; back and hits, first hits on back
     faces and in all; eye_rays."""
     rgb: np.ndarray
@@ -78,6 +82,9 @@ class BandResult:
     light_groups: np.ndarray | None = None
     emission: np.ndarray | None = None
     environment: np.ndarray | None = None
+    light_passes: np.ndarray | None = None
+    glossy_color: np.ndarray | None = None
+    transmission_color: np.ndarray | None = None
 
 
 def _light_sum(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.ndarray,
@@ -85,47 +92,51 @@ def _light_sum(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight
     """The sum over pairs for the band's gather points `points` (of
     pixels `slot`, filter weights `weight`); per-pixel rgb, cut pairs,
     error bound (luminance) and shadow rays, per-pixel light groups (n, G,
-    3) or None, and the thread seconds."""
+    3) and light passes (n, passes.SLOTS, 3) or None, and the thread
+    seconds."""
     t0 = time.perf_counter()
     method = p.settings.method if p.tree is not None else "EXACT"
     floor = p.settings.cut.floor
     k = len(p.scene.light_groups)
+    passes = p.settings.light_passes
     seconds = {}
     if len(points) == 0:  # nothing lit in this band
         zero = np.zeros(n)
         return dict(rgb=np.zeros((n, 3)), cut=zero, bound=zero, rays=zero, max_cut=0,
-                    groups=np.zeros((n, k, 3)) if k else None, seconds=seconds)
-
-    if method == "EXACT":
-        radiance, rays, split = shade_exact(points, p.light_arrays, p.tracer, k)
-        rgb, rays = sum_by(slot, radiance, n), sum_by(slot, rays.astype(np.float64), n)
-        cut = sum_by(slot, np.full(len(points), float(len(p.lights))), n)
-        bound, max_cut = np.zeros(n), len(p.lights)
-        groups = None if split is None else sum_by(slot, split, n)
-    elif method == "LIGHTCUTS":
-        res = shade_lightcuts(points, weight * floor, p.light_arrays, p.light_nodes, p.tree,
-                              p.tracer, p.settings.cut, k)
-        rgb, bound = sum_by(slot, res.radiance, n), sum_by(slot, res.error_bound, n)
-        cut = sum_by(slot, res.cut_size.astype(np.float64), n)
-        rays = sum_by(slot, res.shadow_rays.astype(np.float64), n)
-        max_cut = int(res.cut_size.max(initial=0))
-        groups = None if res.light_groups is None else sum_by(slot, res.light_groups, n)
-    else:
-        rgb, cut, bound, rays, max_cut, groups = _mdlc(p, points, slot, weight, n, seconds)
+                    groups=np.zeros((n, k, 3)) if k else None,
+                    passes=np.zeros((n, SLOTS, 3)) if passes else None, seconds=seconds)
+    if method == "MDLC":
+        out = _mdlc(p, points, slot, weight, n, seconds)
+    else:  # one result per gather point
+        if method == "EXACT":
+            res = shade_exact(points, p.light_arrays, p.tracer, k, passes)
+        else:
+            res = shade_lightcuts(points, weight * floor, p.light_arrays, p.light_nodes, p.tree,
+                                  p.tracer, p.settings.cut, k, passes)
+        out = _per_pixel(res, slot, n)
+        out["max_cut"] = int(res.cut_size.max(initial=0))
     seconds["lights_sum"] = time.perf_counter() - t0
-    return dict(rgb=rgb, cut=cut, bound=bound, rays=rays, max_cut=max_cut, groups=groups,
-                seconds=seconds)
+    return dict(out, seconds=seconds)
+
+
+def _per_pixel(res: CutResult, index: np.ndarray, n: int) -> dict:
+    """A CutResult's arrays summed over index (into [0, n)): rgb, cut,
+    bound, rays, groups, passes (None where the result has none)."""
+    def total(values):
+        return None if values is None else sum_by(index, values.astype(np.float64), n)
+    return dict(rgb=total(res.radiance), cut=total(res.cut_size), bound=total(res.error_bound),
+                rays=total(res.shadow_rays), groups=total(res.light_groups),
+                passes=total(res.light_passes))
 
 
 def _mdlc(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.ndarray,
-          n: int, seconds: dict):
+          n: int, seconds: dict) -> dict:
     """MDLC's sum for the band: one cut per pixel from the trees of light
     points that always exist, and, when some exist at one time instant
     only, one cut per pixel and instant from those instants' trees, whose
     error threshold is relative to the pixel's light (the first cut's
     estimate) rather than to the instant's own.
-    Returns per-pixel rgb, cut pairs, error bound, shadow rays, the
-    largest cut and the light groups' rgb (n, G, 3) or None."""
+    Returns _per_pixel's sums and max_cut, the largest cut."""
     tree, st = p.tree, p.settings
     pixel_weight = np.bincount(slot, weights=weight, minlength=n)
     floor = pixel_weight * st.cut.floor
@@ -135,10 +146,9 @@ def _mdlc(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.
     seconds["gather_trees"] = time.perf_counter() - t0
     k = len(p.scene.light_groups)
     res = shade_cuts(points, gather, floor, p.light_arrays, p.light_nodes, p.tracer, st.cut,
-                     np.broadcast_to(always, (n, len(always))), st.cut.pixel_pairs, k)
-    out = [res.radiance, res.cut_size, res.error_bound, res.shadow_rays]
-    groups = res.light_groups
-    max_cut = int(res.cut_size.max(initial=0))
+                     np.broadcast_to(always, (n, len(always))), st.cut.pixel_pairs, k,
+                     st.light_passes)
+    out = _per_pixel(res, np.arange(n), n)
     if (tree.root_time >= 0).any():
         instants = p.scene.time_instants
         key = slot.astype(np.int64) * instants + points.time
@@ -155,18 +165,15 @@ def _mdlc(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.
         # light (the always-existing part, shared among its instants by
         # sample weight), not to the little light of that instant alone.
         share = np.bincount(group, weights=weight[order], minlength=len(groups))
-        always_lum = out[0] @ LUMINANCE
+        always_lum = out["rgb"] @ LUMINANCE
         sub_floor = np.maximum(share * st.cut.floor,
                                always_lum[pixel] * share / np.maximum(pixel_weight[pixel], 1e-30))
         res = shade_cuts(sub, gather, sub_floor, p.light_arrays, p.light_nodes, p.tracer,
-                         st.cut, roots, st.cut.pixel_pairs, k)
-        for i, values in enumerate([res.radiance, res.cut_size, res.error_bound,
-                                    res.shadow_rays]):
-            out[i] = out[i] + sum_by(pixel, values.astype(np.float64), n)
-        if k:
-            groups = groups + sum_by(pixel, res.light_groups, n)
-        max_cut = max(max_cut, int(out[1].max(initial=0)))
-    return (*out, max_cut, groups)
+                         st.cut, roots, st.cut.pixel_pairs, k, st.light_passes)
+        more = _per_pixel(res, pixel, n)
+        out = {key: None if v is None else v + more[key] for key, v in out.items()}
+    out["max_cut"] = int(out["cut"].max(initial=0))
+    return out
 
 
 def shade_band(p: PreparedScene, px: np.ndarray, py: np.ndarray) -> BandResult:
@@ -199,6 +206,14 @@ def shade_band(p: PreparedScene, px: np.ndarray, py: np.ndarray) -> BandResult:
     scale = s.weight[:, None] * s.throughput * ~s.holdout[:, None]
     shapes, emitted, world = shapes * scale, s.emission * scale, world * scale
     direct = shapes + emitted + world
+    # The Emission and Environment passes are what the camera sees
+    # directly; seen in mirrors or through glass it is light of a
+    # specular bounce (passes.py).
+    camera = (s.bounces == 0)[:, None]
+    light_passes = None
+    if p.settings.light_passes:
+        chained = np.where(camera[:, 0], -1, pass_slot(s.chain.astype(np.int64), s.bounces > 1))
+        light_passes = lights_sum["passes"] + sum_by_group(slot, chained, direct, n, SLOTS)
     k = len(p.scene.light_groups)
     groups = None
     if k:
@@ -233,5 +248,8 @@ def shade_band(p: PreparedScene, px: np.ndarray, py: np.ndarray) -> BandResult:
         albedo=per_pixel(w * hit * s.pass_albedo),
         depth=np.where(s.covered[first], s.depth[first], BACKGROUND_DEPTH),
         back=int((s.backface & s.covered).sum()), hits=int(s.covered.sum()),
-        eye_rays=len(x), light_groups=groups, emission=per_pixel(shapes + emitted),
-        environment=per_pixel(world))
+        eye_rays=len(x), light_groups=groups, emission=per_pixel((shapes + emitted) * camera),
+        environment=per_pixel(world * camera), light_passes=light_passes,
+        glossy_color=per_pixel(w * hit * s.glossy_color) if p.settings.light_passes else None,
+        transmission_color=(per_pixel(w * hit * s.transmission_color)
+                            if p.settings.light_passes else None))

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..passes import SLOTS
 from ..trace.tracer import Tracer
 from .memory import peak_resident_bytes
 
@@ -97,12 +98,20 @@ class RenderOutput:
     light_groups: np.ndarray | None = None
     """(H, W, G, 3) the part of combined's RGB of each of the scene's G light
     groups (Scene.light_groups), None without groups."""
+    light_passes: np.ndarray | None = None
+    """(H, W, passes.SLOTS, 3) the part of combined's RGB of each light pass
+    (passes.LIGHT_PASSES; not divided by colour: passes.light_pass_images),
+    None unless RenderSettings.light_passes."""
+    glossy_color: np.ndarray | None = None  # (H, W, 3) with light_passes
+    transmission_color: np.ndarray | None = None  # (H, W, 3) with light_passes
 
 
 #: The RenderOutput pass each of a BandResult's per-pixel arrays is part of.
 PASS_OF = dict(rgb="combined", normal="normal", albedo="diffuse_color", cut="cut_size",
                gathers="gather_points", rays="shadow_rays", bound="error_bound",
-               emission="emission", environment="environment")
+               emission="emission", environment="environment", glossy_color="glossy_color",
+               transmission_color="transmission_color", light_groups="light_groups",
+               light_passes="light_passes")
 
 
 def _count_nonfinite(stats: RenderStats, name: str, values: np.ndarray) -> None:
@@ -118,7 +127,7 @@ class Film:
     row-major from the bottom; add() writes the run [a, b) of them."""
 
     def __init__(self, w: int, h: int, stats: RenderStats, film_transparent: bool,
-                 light_groups: int = 0):
+                 light_groups: int = 0, light_passes: bool = False):
         self.stats = stats
         self.film_transparent = film_transparent
         out = RenderOutput(combined=np.zeros((h, w, 4), np.float32),
@@ -134,6 +143,10 @@ class Film:
                            environment=np.zeros((h, w, 3), np.float32),
                            light_groups=np.zeros((h, w, light_groups, 3), np.float32)
                            if light_groups else None)
+        if light_passes:
+            out.light_passes = np.zeros((h, w, SLOTS, 3), np.float32)
+            out.glossy_color = np.zeros((h, w, 3), np.float32)
+            out.transmission_color = np.zeros((h, w, 3), np.float32)
         self.output = out
         self.flat = dict(rgb=out.combined[..., :3].reshape(-1, 3),
                          normal=out.normal.reshape(-1, 3),
@@ -142,11 +155,13 @@ class Film:
                          rays=out.shadow_rays.reshape(-1, 1), bound=out.error_bound.reshape(-1, 1),
                          emission=out.emission.reshape(-1, 3),
                          environment=out.environment.reshape(-1, 3))
+        for key in ("light_groups", "light_passes", "glossy_color", "transmission_color"):
+            image = getattr(out, key)
+            if image is not None:  # one row per pixel
+                self.flat[key] = image.reshape(w * h, *image.shape[2:])
         self.alpha = out.combined[..., 3].reshape(-1)
         self.depth = out.depth.reshape(-1)
         self.written = out.written.reshape(-1)
-        self.groups = (None if out.light_groups is None
-                       else out.light_groups.reshape(-1, light_groups, 3))
         self.back = self.hits = 0
 
     def add(self, a: int, b: int, res: BandResult) -> None:
@@ -161,9 +176,6 @@ class Film:
         self.alpha[sl] = np.round(cover, 6)  # weights sum to 1 only up to rounding
         self.depth[sl] = res.depth
         self.written[sl] = True
-        if self.groups is not None:
-            self.groups[sl] = res.light_groups
-            _count_nonfinite(self.stats, "light_groups", self.groups[sl])
         _count_nonfinite(self.stats, "combined", self.alpha[sl])
         _count_nonfinite(self.stats, "depth", self.depth[sl])
         stats = self.stats

@@ -100,7 +100,8 @@ class Renderer:
         st.pixels = st.gather_points = st.eye_rays = st.cut_pairs = st.max_cut = 0
         st.core_seconds, st.nonfinite = {}, {}
         traced = (self.tracer.shadow_rays, dict(self.tracer.seconds))
-        film = Film(w, h, st, self.scene.film_transparent, len(self.scene.light_groups))
+        film = Film(w, h, st, self.scene.film_transparent, len(self.scene.light_groups),
+                    self.settings.light_passes)
         out = film.output
         bands = self._bands(w * h)
 

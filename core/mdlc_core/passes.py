@@ -1,0 +1,55 @@
+"""Cycles' light passes: the light a pixel's gather points reflect, split
+by the kind of the eye path's first bounce (diffuse, glossy, transmission)
+and by whether it comes straight from a light (direct) or by way of
+another surface (indirect).
+
+At a rough first hit the diffuse lobe's light is diffuse and the specular
+lobe's glossy; it is direct from lights, emitters and the world, indirect
+from VPLs. Behind a mirror or glass (a specular first bounce: reflected is
+glossy, refracted transmission) all reflected light is indirect, and what
+the eye ray sees there is direct after one specular bounce and indirect
+after more, as Cycles counts bounces.
+
+Slots of the (..., 6, 3) radiance arrays: kind x 2 + indirect. Cycles
+stores each pass divided by its kind's colour pass (light_pass_images), so
+that (direct + indirect) x colour is the light again.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+DIFFUSE, GLOSSY, TRANSMISSION = 0, 1, 2
+NO_CHAIN = -1  # EyeSamples.chain of a ray whose first hit is rough
+SLOTS = 6
+LIGHT_PASSES = ("diffuse_direct", "diffuse_indirect", "glossy_direct", "glossy_indirect",
+                "transmission_direct", "transmission_indirect")
+COLOR_OF = ("diffuse_color", "glossy_color", "transmission_color")  # RenderOutput fields per kind
+
+
+def slot(kind, indirect):
+    """The slot of a kind's direct (indirect = 0) or indirect (1) light."""
+    return kind * 2 + indirect
+
+
+def divide_even(light: np.ndarray, color: np.ndarray) -> np.ndarray:
+    """light / color per channel (..., 3), as Cycles divides a light pass by
+    its colour pass (safe_divide_even_color): a channel whose colour is 0
+    takes the mean of the other channels' ratios (a grey guess), all three 0
+    where the colour is black."""
+    zero = color == 0
+    ratio = np.where(zero, 0.0, light / np.where(zero, 1.0, color))
+    known = (~zero).sum(axis=-1, keepdims=True)
+    guess = ratio.sum(axis=-1, keepdims=True) / np.maximum(known, 1)
+    return np.where(zero, guess, ratio)
+
+
+def light_pass_images(output) -> dict:
+    """{LIGHT_PASSES name: (H, W, 3) float32} of a RenderOutput rendered
+    with light passes: each slot's light divided by its kind's colour
+    (divide_even), as Cycles stores its Direct and Indirect passes."""
+    images = {}
+    for k, name in enumerate(LIGHT_PASSES):
+        color = getattr(output, COLOR_OF[k // 2]).astype(np.float64)
+        light = output.light_passes[:, :, k].astype(np.float64)
+        images[name] = divide_even(light, color).astype(np.float32)
+    return images
