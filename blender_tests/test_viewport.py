@@ -94,18 +94,19 @@ class _Updates:
     def edit(self, change):
         """Apply change(), let the depsgraph evaluate; returns (meshes that
         changed, materials converted, world converted, prepared stages
-        rebuilt, BVH kept). Meshes read again but unchanged do not count:
+        rebuilt, mesh BVHs built). Meshes read again but unchanged do not count:
         Blender 5.3 reports a material edit as a geometry update too."""
         change()
         bpy.context.view_layer.update()
         stats = self.sync.stats
         renderer = mdlc_core.Renderer(self.core, SETTINGS, previous=self.renderer,
                                       changed=self.stale)
-        reused_bvh = renderer.tracer is self.renderer.tracer
+        bvhs = renderer.tracer.bvhs
+        built = 0 if renderer.tracer is self.renderer.tracer else len(bvhs.by_mesh) - bvhs.reused
         self.renderer = renderer
         assert stats["meshes"] >= stats["meshes_changed"]
         return (stats["meshes_changed"], stats["materials"], stats["world"],
-                renderer.prepared.rebuilt, reused_bvh)
+                renderer.prepared.rebuilt, built)
 
     def close(self):
         bpy.app.handlers.depsgraph_update_post.remove(self)
@@ -158,20 +159,22 @@ def test_each_edit_re_exports_and_rebuilds_only_what_it_changed(updates):
         background.inputs["Color"].default_value = (0.05, 0.05, 0.05, 1.0)
         background.inputs["Strength"].default_value = 1.0
 
-    # (edit, meshes and materials converted, world, prepared stages rebuilt, BVH kept)
+    # (edit, meshes and materials converted, world, prepared stages rebuilt,
+    # mesh BVHs built: a move places the kept mesh BVHs anew, an unhidden
+    # or reshaped mesh gets its BVH again)
     cases = [
-        (move, 0, 0, False, {"geometry", "lights"}, False),
-        (recolour, 0, 1, False, {"materials", "lights"}, True),
-        (brighten, 0, 0, False, {"lights"}, True),
-        (hide, 0, 0, False, {"geometry", "lights"}, False),
-        (show, 0, 0, False, {"geometry", "lights"}, False),
-        (touch, 0, 0, False, set(), True),
-        (reshape, 1, 0, False, {"geometry", "lights"}, False),
-        (world, 0, 0, True, {"lights"}, True),
+        (move, 0, 0, False, {"geometry", "lights"}, 0),
+        (recolour, 0, 1, False, {"materials", "lights"}, 0),
+        (brighten, 0, 0, False, {"lights"}, 0),
+        (hide, 0, 0, False, {"geometry", "lights"}, 0),
+        (show, 0, 0, False, {"geometry", "lights"}, 1),
+        (touch, 0, 0, False, set(), 0),
+        (reshape, 1, 0, False, {"geometry", "lights"}, 1),
+        (world, 0, 0, True, {"lights"}, 0),
     ]
-    for change, meshes, materials, world_, rebuilt, bvh in cases:
+    for change, meshes, materials, world_, rebuilt, bvhs in cases:
         got = updates.edit(change)
-        assert got == (meshes, materials, world_, rebuilt, bvh), change.__name__
+        assert got == (meshes, materials, world_, rebuilt, bvhs), change.__name__
     names = {i.name for i in updates.core.instances}
     assert "Cube" in names and len(updates.core.instances) == 3
 

@@ -215,7 +215,7 @@ def _stages(depsgraph, t_entry):
     export = lap()
     geometry = build_geometry(scene)
     flatten = lap()
-    Tracer(geometry.vertices, geometry.triangles, geometry.camera_mask, geometry.shadow_mask)
+    Tracer(geometry, scene.meshes)
     bvh = lap()
     n_in, n_out = scene.triangle_count, geometry.triangle_count
     nan = float("nan")

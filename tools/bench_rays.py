@@ -204,6 +204,18 @@ def timed_render(scene, settings, record=False):
 RAW_CHUNK = 1 << 18
 
 
+def flat_embreex_scene(geometry):
+    """embreex's own scene of the shadow-casting world-space triangles: one
+    flat BVH, the reference the renderer's tracer (a BVH per mesh, placed
+    by instance transforms) is measured against."""
+    from embreex import mesh_construction, rtcore_scene
+    ids = np.nonzero(geometry.shadow_mask)[0]
+    scene = rtcore_scene.EmbreeScene()
+    mesh_construction.TriangleMesh(scene, geometry.vertices,
+                                   geometry.triangles[ids].astype(np.int32))
+    return scene
+
+
 def raw_occluded(scene, o, d, t, threads: int, chunk: int | None = None):
     """Occlusion of all rays on `threads` threading.Threads. chunk None: one
     embreex call per thread on contiguous equal parts; else the threads pull
@@ -280,7 +292,7 @@ def main(argv=None) -> int:
     n = len(o)
     sizes = [c[3] for c in probe.calls]
     del probe
-    emb = renderer.tracer.shadow.static.scene
+    emb = flat_embreex_scene(renderer.geometry)
     print(f"recorded {n / 1e6:.2f} M shadow rays in {len(sizes)} calls "
           f"(median {int(np.median(sizes)):,} rays/call), {blocked / max(1, n):.1%} occluded, "
           f"{renderer.stats.light_points} light points, {renderer.stats.gather_points:,} gather "
@@ -300,7 +312,9 @@ def main(argv=None) -> int:
             s2, cpu2, h2 = min(raw_occluded(emb, o, d, t, 2),
                                raw_occluded(emb, o, d, t, 2, RAW_CHUNK))
             s1, _, h1 = raw_occluded(emb, o, d, t, 1)
-        assert h1 == h2 == blocked, (h1, h2, blocked)
+        # The flat scene and the renderer's placed BVHs may split ties of
+        # coplanar triangles differently: a few rays in ten million.
+        assert h1 == h2 and abs(h1 - blocked) <= 1e-5 * n, (h1, h2, blocked)
         core_s = probe.core_seconds()
         stage = n / (core_s / parallel.THREADS)
         thread_s = sum(c[2] - c[1] for c in probe.calls)

@@ -34,7 +34,7 @@ def occluder_scene():
 def test_vectorised_sum_equals_per_pair_loop(glossy):
     sc = occluder_scene()
     g = build_geometry(sc)
-    tracer = Tracer(g.vertices, g.triangles, g.camera_mask, g.shadow_mask)
+    tracer = Tracer(g, sc.meshes)
     lights = discretise_lights(sc.lights, LightSampling(area=8, sphere=4, sun=4))
     rng = np.random.default_rng(3)
     n = 40

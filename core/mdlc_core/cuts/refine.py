@@ -153,9 +153,23 @@ def _heap_pop(hb, hr, base, n):
 
 @inline
 def _add_contribution(st, cfg, gp, lp, g, gt, a, lt, b, u, sign):
-    """total[g] += sign x sum over lobes of strength_a,l x I_b x u_l, the
-    same to the light group of the pair's light representative and, by
-    lobe, to the light passes of its representatives (passes.py)."""
+    """total[g] += sign x sum over lobes of strength_a,l x I_b x u_l (and
+    the same split into light groups and passes, when asked for)."""
+    for c in range(3):
+        s = 0.0
+        for lobe in range(gt.lobes):
+            s += gt.strength[a, lobe, c] * u[lobe]
+        st.total[g, c] += sign * s * lt.node[b, N_INTENSITY + c]
+    if cfg.groups > 0 or cfg.passes:
+        _add_split(st, cfg, gp, lp, g, gt, a, lt, b, u, sign)
+
+
+@jit
+def _add_split(st, cfg, gp, lp, g, gt, a, lt, b, u, sign):
+    """The pair's contribution to the light group of its light
+    representative and, lobe by lobe, to the light passes of its
+    representatives (passes.py). Called, not inlined: only renders that
+    split their light take it."""
     light = _light_rep(lt, cfg, g, b)
     k = lp.group[light] if cfg.groups > 0 else -1
     chain, indirect = NO_CHAIN, 0
@@ -163,18 +177,14 @@ def _add_contribution(st, cfg, gp, lp, g, gt, a, lt, b, u, sign):
         chain = gp.chain[_gather_rep(gt, cfg, g, a, light)]
         indirect = 1 if lp.indirect[light] or chain != NO_CHAIN else 0
     for c in range(3):
-        s = 0.0
         scale = sign * lt.node[b, N_INTENSITY + c]
         for lobe in range(gt.lobes):
-            term = gt.strength[a, lobe, c] * u[lobe]
-            s += term
+            value = scale * gt.strength[a, lobe, c] * u[lobe]
+            if k >= 0:
+                st.group_total[g, k, c] += value
             if cfg.passes:
                 kind = chain if chain != NO_CHAIN else (DIFFUSE if lobe == 0 else GLOSSY)
-                st.pass_total[g, kind * 2 + indirect, c] += scale * term
-        value = scale * s
-        st.total[g, c] += value
-        if k >= 0:
-            st.group_total[g, k, c] += value
+                st.pass_total[g, kind * 2 + indirect, c] += value
 
 
 @inline

@@ -75,7 +75,7 @@ class PreparedScene:
         self.camera = CameraModel(scene.camera)
         self.filter = PixelFilter(settings.filter_type, settings.filter_width)
         if "geometry" in stale:
-            self._build_geometry()
+            self._build_geometry(previous)
         else:
             self._take(previous, "geometry", "tracer", "normal_scale")
         self.stats.triangles = self.geometry.triangle_count
@@ -95,11 +95,12 @@ class PreparedScene:
         for name in names:
             setattr(self, name, getattr(previous, name))
 
-    def _build_geometry(self):
+    def _build_geometry(self, previous: PreparedScene | None):
         t0 = time.perf_counter()
         self.geometry = g = build_geometry(self.scene)
         t1 = time.perf_counter()
-        self.tracer = Tracer(g.vertices, g.triangles, g.camera_mask, g.shadow_mask, g.tri_time)
+        self.tracer = Tracer(g, self.scene.meshes,
+                             previous.tracer if previous is not None else None)
         # The gather trees' split key weighs normals by the scene diagonal / 8.
         v = g.vertices
         self.normal_scale = float(np.linalg.norm(v.max(0) - v.min(0))) / 8.0 if len(v) else 1.0

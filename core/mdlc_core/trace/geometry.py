@@ -8,6 +8,8 @@ instance's shadow-terminator cutoff (Instance.shadow_terminator), tri_time (T,) 
 instant a triangle exists at (-1: always), tri_group (T,) the light group
 (Scene.group_index) its emission counts in (-1: none). An instance that does not move
 is placed once; a moving one once per time instant, at its transform then.
+Geometry.placed describes each placement (Placements), so that the ray
+scenes can place one BVH per mesh by transforms (trace/tracer.py).
 
 All instances of one mesh are transformed together, in chunks of about
 CHUNK triangles (instances x triangles) so that the float64 temporaries stay
@@ -20,6 +22,29 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..scene import Instance, Scene, at_instants
+
+
+@dataclass
+class Placements:
+    """The K placed instances (trace.geometry.placements order): mesh (K,)
+    index into Scene.meshes, matrix (K, 4, 4) object to world, tri_start
+    and tri_count (K,) their rows of the Geometry's triangles, shared (K,)
+    whether those rows are the mesh's own non-degenerate triangles
+    (mesh_keep) in order, so that a BVH of the mesh placed by `matrix`
+    finds them; mirrored (K,) (rows with corners reversed), time (K,) (-1:
+    always), camera and shadow (K,) visibility; mesh_keep {mesh: (T,)
+    bool} the triangles of each mesh that are not degenerate in its own
+    coordinates."""
+    mesh: np.ndarray
+    matrix: np.ndarray
+    tri_start: np.ndarray
+    tri_count: np.ndarray
+    shared: np.ndarray
+    mirrored: np.ndarray
+    time: np.ndarray
+    camera: np.ndarray
+    shadow: np.ndarray
+    mesh_keep: dict
 
 
 @dataclass
@@ -38,6 +63,7 @@ class Geometry:
     tri_time: np.ndarray
     tri_group: np.ndarray
     dropped_triangles: int = 0
+    placed: Placements | None = None
 
     @property
     def triangle_count(self) -> int:
@@ -135,6 +161,11 @@ class _MeshInstances:
         self.keep = np.empty((len(ids), len(self.tri)), bool)
         for k0, k1, t0, t1 in _chunks(len(ids), len(self.tri)):
             self.keep[k0:k1, t0:t1] = _corners(self.p[k0:k1], self.tri[t0:t1])[-1]
+        own = mesh.positions.T.astype(np.float64)[None]
+        self.object_keep = np.concatenate(
+            [_corners(own, self.tri[t0:t1])[-1][0]
+             for _, _, t0, t1 in _chunks(1, len(self.tri))]) if len(self.tri) else np.zeros(0, bool)
+        self.shared = (self.keep == self.object_keep[None, :]).all(axis=1)
 
     def material_table(self) -> tuple[np.ndarray, np.ndarray]:
         """(K, S) global material ids per slot, padded with -1, and (K,)
@@ -235,11 +266,14 @@ def _write_instances(group: _MeshInstances, out: _Output, tri_start: np.ndarray,
 
 
 def _empty_geometry(dropped: int) -> Geometry:
+    none = np.zeros(0, bool)
+    placed = Placements(np.zeros(0, np.int64), np.zeros((0, 4, 4)), np.zeros(0, np.int64),
+                        np.zeros(0, np.int64), none, none, np.zeros(0, np.int32), none, none, {})
     return Geometry(np.zeros((0, 3), np.float32), np.zeros((0, 3), np.int64), np.zeros((0, 3)),
                     np.zeros((0, 3, 3), np.float32), np.zeros((0, 3, 2), np.float32),
                     np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0, bool),
                     np.zeros(0, bool), np.zeros(0, bool), np.zeros(0, np.float32),
-                    np.zeros(0, np.int32), np.zeros(0, np.int32), dropped)
+                    np.zeros(0, np.int32), np.zeros(0, np.int32), dropped, placed)
 
 
 def build_geometry(scene: Scene) -> Geometry:
@@ -278,6 +312,16 @@ def build_geometry(scene: Scene) -> Geometry:
                       for i in placed], bool).reshape(-1, 3)
     terminator = np.array([i.shadow_terminator for i in placed], np.float32)
     group = np.array([scene.group_index(i.lightgroup) for i in placed], np.int32)
+    shared = np.zeros(n_inst, bool)
+    for g in groups:
+        shared[g.ids] = g.shared
+    matrices = np.stack([np.asarray(i.matrix, np.float64) for i in placed])
+    placements_ = Placements(
+        mesh=np.array([i.mesh for i in placed], np.int64), matrix=matrices,
+        tri_start=tri_start, tri_count=kept, shared=shared,
+        mirrored=np.linalg.det(matrices[:, :3, :3]) < 0, time=inst_time,
+        camera=flags[:, 0], shadow=flags[:, 1],
+        mesh_keep={m: g.object_keep for m, g in zip(by_mesh, groups)})
     return Geometry(
         vertices=out.vertices, triangles=out.triangles,
         geometric_normals=out.geometric_normals, corner_normals=out.corner_normals,
@@ -285,7 +329,7 @@ def build_geometry(scene: Scene) -> Geometry:
         camera_mask=flags[tri_instance, 0], shadow_mask=flags[tri_instance, 1],
         holdout_mask=flags[tri_instance, 2], tri_terminator=terminator[tri_instance],
         tri_time=inst_time[tri_instance], tri_group=group[tri_instance],
-        dropped_triangles=dropped)
+        dropped_triangles=dropped, placed=placements_)
 
 
 def placements(scene: Scene) -> tuple[list[Instance], np.ndarray]:

@@ -1,4 +1,5 @@
-"""Batched ray queries on Embree (embreex), split across threads.
+"""Batched ray queries on Embree (trace/embree.py: one BVH per mesh,
+placed by instance transforms), split across threads.
 
 All inputs are arrays of N rays: origins (N, 3), directions (N, 3) (unit
 length), tmax (N,) in metres. Embree has no tmin: callers move origins off
@@ -10,9 +11,9 @@ import threading
 import time
 
 import numpy as np
-from embreex import mesh_construction, rtcore_scene
-
-from ..parallel import MIN_RANGE, cores_for_batch, map_ranges, split_ranges
+from ..parallel import map_ranges
+from . import embree
+from .geometry import Geometry
 
 MISS = -1
 RAY_EPSILON = 2e-5  # origin offset per unit of coordinate magnitude
@@ -36,21 +37,16 @@ def offset_origins(points: np.ndarray, geometric_normals: np.ndarray,
     return np.where(side[:, None], points + steps, points - steps)
 
 
-class _EmbreeScene:
-    """One committed Embree scene over a subset of the world triangles."""
+class _RayScene:
+    """One Embree scene of instances over some placements (trace/embree.py)
+    and, per instance, the Geometry rows it holds: hits become (row,
+    barycentrics of the row's corners)."""
 
-    def __init__(self, vertices: np.ndarray, triangles: np.ndarray, tri_ids: np.ndarray):
-        self.tri_ids = tri_ids.astype(np.int64)
-        self.scene = rtcore_scene.EmbreeScene()
-        self.empty = len(tri_ids) == 0
-        if not self.empty:
-            self._mesh = mesh_construction.TriangleMesh(
-                self.scene, np.ascontiguousarray(vertices, np.float32),
-                np.ascontiguousarray(triangles[tri_ids], np.int32))
-            # embreex commits (builds the BVH) on the first query; do it here,
-            # on one thread, rather than racing from the first parallel batch.
-            z = np.zeros((1, 3), np.float32)
-            self.scene.run(z, z + 1.0, dists=np.zeros(1, np.float32), query="OCCLUDED")
+    def __init__(self, parts: list, start: np.ndarray, mirrored: np.ndarray):
+        self.bvh = embree.InstanceBVH(parts)
+        self.start = start.astype(np.int64)
+        self.mirrored = mirrored.astype(bool)
+        self.empty = len(parts) == 0
 
     def intersect(self, o, d, tmax, clock):
         n = len(o)
@@ -63,14 +59,16 @@ class _EmbreeScene:
 
         def run(a, b):
             t0 = time.perf_counter()
-            info = self.scene.run(o[a:b], d[a:b], dists=tmax[a:b], output=1)
+            inst, p, tt, bu, bv = embree.intersect(self.bvh, o[a:b], d[a:b], tmax[a:b])
             clock(time.perf_counter() - t0)
-            p = info["primID"].astype(np.int64)
-            hit = p >= 0
-            prim[a:b][hit] = self.tri_ids[p[hit]]
-            t[a:b][hit] = info["tfar"][hit]
-            u[a:b] = info["u"]
-            v[a:b] = info["v"]
+            hit = inst >= 0
+            k = inst[hit]
+            prim[a:b][hit] = self.start[k] + p[hit]
+            t[a:b] = tt
+            # A mirrored placement's rows list its corners reversed.
+            flip = self.mirrored[k]
+            u[a:b][hit] = bu[hit]
+            v[a:b][hit] = np.where(flip, 1.0 - bu[hit] - bv[hit], bv[hit])
 
         map_ranges(run, n)
         return prim, t, u, v
@@ -79,17 +77,11 @@ class _EmbreeScene:
         n = len(o)
         if self.empty or n == 0:
             return np.zeros(n, bool)
-        ranges = split_ranges(n, cores_for_batch(), MIN_RANGE)
-        if len(ranges) == 1:  # the common case on a band worker: one call, no copies
-            t0 = time.perf_counter()
-            hit = self.scene.run(o, d, dists=tmax, query="OCCLUDED") != MISS
-            clock(time.perf_counter() - t0)
-            return hit
         out = np.empty(n, bool)
 
         def run(a, b):
             t0 = time.perf_counter()
-            out[a:b] = self.scene.run(o[a:b], d[a:b], dists=tmax[a:b], query="OCCLUDED") != MISS
+            out[a:b] = embree.occluded(self.bvh, o[a:b], d[a:b], tmax[a:b])
             clock(time.perf_counter() - t0)
 
         map_ranges(run, n)
@@ -97,15 +89,14 @@ class _EmbreeScene:
 
 
 class _TimedScenes:
-    """The triangles of one ray kind: the static ones in one Embree scene
-    and those of moving instances in one scene per time instant (embreex
-    has no motion blur; static geometry is stored once)."""
+    """The placements one kind of ray sees: the static ones in one scene
+    and those of moving instances in one scene per time instant (each
+    moving instance is placed once per instant)."""
 
-    def __init__(self, vertices, triangles, ids: np.ndarray, tri_time: np.ndarray):
-        self.static = _EmbreeScene(vertices, triangles, ids[tri_time[ids] < 0])
-        moving = ids[tri_time[ids] >= 0]
-        self.moving = {int(t): _EmbreeScene(vertices, triangles, moving[tri_time[moving] == t])
-                       for t in np.unique(tri_time[moving])}
+    def __init__(self, bvhs: "_BVHs", visible: np.ndarray, when: np.ndarray):
+        self.static = bvhs.scene(visible & (when < 0))
+        self.moving = {int(t): bvhs.scene(visible & (when == t))
+                       for t in np.unique(when[visible & (when >= 0)])}
 
     def _by_time(self, time, n):
         """(scene, ray indices) for each time instant present in `time`."""
@@ -141,13 +132,60 @@ class _TimedScenes:
         return out
 
 
+class _BVHs:
+    """The triangle BVHs of a Geometry's placements: one per mesh in its
+    own coordinates, shared by every placement whose rows are the mesh's
+    own triangles (placed by its matrix), and one in world space for each
+    other placement (degenerate only once transformed). Mesh BVHs of an
+    earlier _BVHs whose mesh is the same object are taken over."""
+
+    def __init__(self, geometry: Geometry, meshes: list, previous: "_BVHs | None"):
+        pl = geometry.placed
+        self.placed = pl
+        self.by_mesh = {}  # id(mesh) -> (mesh, TriangleBVH)
+        self.reused = 0
+        old = previous.by_mesh if previous is not None else {}
+        self.parts = []
+        for k in range(len(pl.mesh)):
+            if pl.tri_count[k] == 0:
+                self.parts.append(None)
+                continue
+            if pl.shared[k]:
+                mesh = meshes[pl.mesh[k]]
+                key = id(mesh)
+                if key not in self.by_mesh:
+                    if key in old and old[key][0] is mesh:
+                        self.by_mesh[key] = old[key]
+                        self.reused += 1
+                    else:
+                        keep = pl.mesh_keep[int(pl.mesh[k])]
+                        self.by_mesh[key] = (mesh, embree.TriangleBVH(mesh.positions,
+                                                                      mesh.triangles[keep]))
+                self.parts.append((self.by_mesh[key][1], pl.matrix[k]))
+            else:
+                rows = geometry.triangles[pl.tri_start[k]:pl.tri_start[k] + pl.tri_count[k]]
+                low, high = int(rows.min()), int(rows.max()) + 1
+                self.parts.append((embree.TriangleBVH(geometry.vertices[low:high], rows - low),
+                                   np.eye(4)))
+
+    def scene(self, select: np.ndarray) -> _RayScene:
+        """The _RayScene of the placements `select` (K,) bool."""
+        pl = self.placed
+        ks = [k for k in np.nonzero(select)[0] if self.parts[k] is not None]
+        return _RayScene([self.parts[k] for k in ks], pl.tri_start[ks],
+                         pl.mirrored[ks] & pl.shared[ks])
+
+
 class Tracer:
     """Closest-hit queries for eye rays and occlusion queries for shadow rays.
 
-    vertices (V, 3) and triangles (T, 3) are world-space; camera_mask and
-    shadow_mask (T,) say which triangles each kind of ray can hit; tri_time
-    (T,) the time instant a triangle exists at (-1: always; None: a still
-    scene). When the masks agree, one set of Embree scenes serves both.
+    geometry: the world-space Geometry (its placements say which mesh,
+    matrix and visibility each instance has; `meshes`, Scene.meshes, hold
+    their own triangles). Hits are Geometry rows. Each kind of ray sees
+    the placements visible to it (camera or shadow); when both agree, one
+    set of Embree scenes serves both. previous: an earlier Tracer whose
+    mesh BVHs are taken over for meshes that are the same objects (an
+    edit that moves instances rebuilds only the scenes of instances).
     Queries take `time` (N,), the time instant of each ray, which only
     matters when something moves. The ray counters (camera_rays,
     shadow_rays, light_rays) and `seconds`, the thread seconds spent inside
@@ -155,15 +193,14 @@ class Tracer:
     from several threads.
     """
 
-    def __init__(self, vertices, triangles, camera_mask, shadow_mask, tri_time=None):
-        ids = np.arange(len(triangles))
-        if tri_time is None:
-            tri_time = np.full(len(triangles), -1, np.int32)
-        self.camera = _TimedScenes(vertices, triangles, ids[camera_mask], tri_time)
-        if np.array_equal(camera_mask, shadow_mask):
+    def __init__(self, geometry: Geometry, meshes: list, previous: "Tracer | None" = None):
+        pl = geometry.placed
+        self.bvhs = _BVHs(geometry, meshes, previous.bvhs if previous is not None else None)
+        self.camera = _TimedScenes(self.bvhs, pl.camera, pl.time)
+        if np.array_equal(pl.camera, pl.shadow):
             self.shadow = self.camera
         else:
-            self.shadow = _TimedScenes(vertices, triangles, ids[shadow_mask], tri_time)
+            self.shadow = _TimedScenes(self.bvhs, pl.shadow, pl.time)
         self.shadow_rays = 0
         self.camera_rays = 0
         self.light_rays = 0
