@@ -91,7 +91,6 @@ class TriangleBVH:
 
     def __init__(self, vertices: np.ndarray, triangles: np.ndarray):
         self.handle = _new_scene(_device)
-        self.triangles = len(triangles)
         if len(triangles):
             g = _new_geometry(_device, _TRIANGLE)
             v = np.ascontiguousarray(vertices, np.float32)
