@@ -12,7 +12,7 @@ import pytest
 from embreex import mesh_construction, rtcore_scene
 
 import mdlc_core as m
-from mdlc_core.trace.geometry import build_geometry
+from mdlc_core.trace.geometry import _moved_only, build_geometry, placements
 from mdlc_core.trace.tracer import Tracer
 from scenes import box, icosphere, look_at, plane, translate
 
@@ -128,3 +128,35 @@ def test_a_moved_instance_reuses_the_mesh_bvhs():
     for x, y in zip(a, b):
         np.testing.assert_array_equal(x, y)
     assert np.mean(a[0] != first.intersect(o, d, tmax)[0]) > 0.005  # it did move
+
+
+def _assert_same_geometry(a, b):
+    for name in ("vertices", "triangles", "geometric_normals", "corner_normals", "uvs",
+                 "tri_material", "tri_instance", "camera_mask", "shadow_mask", "tri_time"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    for name in ("matrix", "tri_start", "tri_count", "shared", "mirrored"):
+        np.testing.assert_array_equal(getattr(a.placed, name), getattr(b.placed, name),
+                                      err_msg=name)
+
+
+@pytest.mark.parametrize("instants, k, matrix", [
+    (1, 4, translate(0.5, 0.5, 1.2)),  # a plain move (the camera-hidden sphere)
+    (1, 1, translate(0, 0, 1) @ np.diag([1.0, -1.0, 1.0, 1.0])),  # now mirrored
+    (2, 5, translate(-1.0, -2.5, 0.3)),  # a box, while a sphere moves in time
+    (1, 3, translate(2, 0, 1)),  # squashed no more: it gains triangles (a full build)
+])
+def test_a_moved_instance_rewrites_its_rows_as_a_full_build(instants, k, matrix):
+    sc = instance_scene(time_instants=instants)
+    g = build_geometry(sc)
+    moved = replace(sc, instances=[replace(i, matrix=matrix) if n == k else i
+                                   for n, i in enumerate(sc.instances)])
+    again = build_geometry(moved, (sc, g))
+    full = build_geometry(moved)
+    _assert_same_geometry(again, full)
+    placed, when = placements(moved)
+    rewritten = _moved_only(moved, placed, when, sc, g)
+    assert (rewritten is None) == (k == 3)  # only the squashed one falls back
+    assert not np.array_equal(full.vertices, g.vertices)  # it did move
+    if len(full.triangles) == len(g.triangles):  # rows of the others are the earlier ones
+        still = g.tri_instance != k
+        np.testing.assert_array_equal(again.corner_normals[still], g.corner_normals[still])

@@ -97,7 +97,8 @@ class PreparedScene:
 
     def _build_geometry(self, previous: PreparedScene | None):
         t0 = time.perf_counter()
-        self.geometry = g = build_geometry(self.scene)
+        self.geometry = g = build_geometry(
+            self.scene, (previous.scene, previous.geometry) if previous is not None else None)
         t1 = time.perf_counter()
         self.tracer = Tracer(g, self.scene.meshes,
                              previous.tracer if previous is not None else None)

@@ -17,7 +17,7 @@ in the CPU cache: no Python loop runs per triangle or per instance.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -276,15 +276,24 @@ def _empty_geometry(dropped: int) -> Geometry:
                     np.zeros(0, np.int32), np.zeros(0, np.int32), dropped, placed)
 
 
-def build_geometry(scene: Scene) -> Geometry:
+def build_geometry(scene: Scene, previous: tuple[Scene, Geometry] | None = None) -> Geometry:
     """Flatten every instance into world space. Triangles with non-finite or
     coincident vertices (zero area) are dropped and counted.
 
     Output order is scene order: each instance with a kept triangle
     contributes its mesh's whole vertex array (world space, metres; non-finite
     coordinates set to 0) and its kept triangles, in mesh order.
+
+    previous: (scene, its Geometry) of an earlier build. When the two
+    scenes differ only in instance transforms that keep every instance's
+    triangle count, the earlier arrays are copied and only the moved
+    instances' rows are written again (the same arrays a full build gives).
     """
     placed, inst_time = placements(scene)
+    if previous is not None:
+        moved = _moved_only(scene, placed, inst_time, *previous)
+        if moved is not None:
+            return moved
     by_mesh: dict[int, list[int]] = {}
     for k, inst in enumerate(placed):
         if scene.meshes[inst.mesh].triangle_count:
@@ -330,6 +339,57 @@ def build_geometry(scene: Scene) -> Geometry:
         holdout_mask=flags[tri_instance, 2], tri_terminator=terminator[tri_instance],
         tri_time=inst_time[tri_instance], tri_group=group[tri_instance],
         dropped_triangles=dropped, placed=placements_)
+
+
+def _same_except_matrix(a: Instance, b: Instance) -> bool:
+    return (a.mesh == b.mesh and np.array_equal(a.materials, b.materials)
+            and (a.visible_camera, a.visible_shadow, a.holdout, a.shadow_terminator,
+                 a.lightgroup) == (b.visible_camera, b.visible_shadow, b.holdout,
+                                   b.shadow_terminator, b.lightgroup))
+
+
+def _moved_only(scene: Scene, placed: list[Instance], inst_time: np.ndarray,
+                old_scene: Scene, old: Geometry) -> Geometry | None:
+    """build_geometry by rewriting only the placements whose matrix changed
+    since (old_scene, old); None when anything else changed (a mesh, a
+    material, a flag, a triangle count)."""
+    old_placed, old_time = placements(old_scene)
+    pl = old.placed
+    if (len(placed) != len(old_placed) or not np.array_equal(inst_time, old_time)
+            or scene.light_groups != old_scene.light_groups or pl is None):
+        return None
+    moved = []
+    for k, (a, b) in enumerate(zip(placed, old_placed)):
+        if scene.meshes[a.mesh] is not old_scene.meshes[b.mesh] or not _same_except_matrix(a, b):
+            return None
+        if not np.array_equal(a.matrix, b.matrix):
+            moved.append(k)
+    by_mesh: dict[int, list[int]] = {}
+    for k in moved:
+        if scene.meshes[placed[k].mesh].triangle_count:
+            by_mesh.setdefault(placed[k].mesh, []).append(k)
+    with np.errstate(invalid="ignore", over="ignore"):
+        groups = [_MeshInstances(scene.meshes, placed, m, ids) for m, ids in by_mesh.items()]
+    for g in groups:
+        if not np.array_equal(g.keep.sum(axis=1), pl.tri_count[g.ids]):
+            return None  # a moved instance gained or lost triangles: the rows shift
+    n_vert = np.array([len(scene.meshes[i.mesh].positions) for i in placed], np.int64)
+    n_vert = np.where(pl.tri_count > 0, n_vert, 0)
+    out = _Output(0, 0)
+    for name in vars(out):
+        setattr(out, name, getattr(old, name).copy())
+    with np.errstate(invalid="ignore", over="ignore"):
+        for g in groups:
+            _write_instances(g, out, pl.tri_start, np.cumsum(n_vert) - n_vert)
+    placed_ = replace(pl, matrix=pl.matrix.copy(), shared=pl.shared.copy(),
+                      mirrored=pl.mirrored.copy())
+    for g in groups:
+        placed_.matrix[g.ids] = [np.asarray(placed[k].matrix, np.float64) for k in g.ids]
+        placed_.shared[g.ids] = g.shared
+        placed_.mirrored[g.ids] = np.linalg.det(g.linear) < 0
+    return replace(old, vertices=out.vertices, triangles=out.triangles,
+                   geometric_normals=out.geometric_normals, corner_normals=out.corner_normals,
+                   uvs=out.uvs, tri_material=out.tri_material, placed=placed_)
 
 
 def placements(scene: Scene) -> tuple[list[Instance], np.ndarray]:
