@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .jit import inline
+
 DIFFUSE, GLOSSY, TRANSMISSION = 0, 1, 2
 NO_CHAIN = -1  # EyeSamples.chain of a ray whose first hit is rough
 SLOTS = 6
@@ -29,6 +31,16 @@ COLOR_OF = ("diffuse_color", "glossy_color", "transmission_color")  # RenderOutp
 def slot(kind, indirect):
     """The slot of a kind's direct (indirect = 0) or indirect (1) light."""
     return kind * 2 + indirect
+
+
+@inline
+def lobe_slot(chain, lobe, vpl):
+    """The slot of a gather point's lobe (0 diffuse, else specular) lit by
+    a light point (a VPL when vpl), for the compiled sums: behind a
+    specular bounce (chain) everything is that bounce's kind, indirect."""
+    if chain != NO_CHAIN:
+        return chain * 2 + 1
+    return (DIFFUSE if lobe == 0 else GLOSSY) * 2 + (1 if vpl else 0)
 
 
 def divide_even(light: np.ndarray, color: np.ndarray) -> np.ndarray:

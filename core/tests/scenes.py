@@ -147,3 +147,13 @@ def corner_scene():
     sc.lights.append(m.Light("panel", "AREA", np.ones(3), 5.0, translate(1.5, -1.0, 2.8),
                              size=0.6))
     return sc
+
+
+def add_glowing_box(sc, lightgroup=""):
+    """A small box on the corner scene's floor, glowing warm white
+    (radiance (2, 1.5, 1)) with a material of its own, in `lightgroup`."""
+    sc.materials.append(m.Material("glow", np.zeros(3, np.float32),
+                                   emission=np.array([2.0, 1.5, 1.0], np.float32)))
+    sc.meshes.append(box((-1.6, -0.6, 0.0), (-1.2, -0.2, 0.4), "glow"))
+    sc.instances.append(m.Instance(len(sc.meshes) - 1, np.eye(4),
+                                   np.array([len(sc.materials) - 1]), lightgroup=lightgroup))

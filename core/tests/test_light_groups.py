@@ -11,7 +11,7 @@ import pytest
 
 import mdlc_core as m
 from mdlc_core.settings import VPLSettings
-from scenes import box, corner_scene, translate
+from scenes import add_glowing_box, corner_scene
 
 SETTINGS = m.RenderSettings(eye_samples=4, indirect=VPLSettings(paths=1000, bounces=2))
 
@@ -23,11 +23,7 @@ def grouped_scene():
     sc = corner_scene()
     sc.lights = [replace(sc.lights[2], lightgroup="B"), replace(sc.lights[0], lightgroup="A"),
                  replace(sc.lights[1], lightgroup="A")]
-    sc.meshes.append(box((-1.6, -0.6, 0.0), (-1.2, -0.2, 0.4), "glow"))
-    sc.materials.append(m.Material("glow", np.zeros(3, np.float32),
-                                   emission=np.array([2.0, 1.5, 1.0], np.float32)))
-    sc.instances.append(m.Instance(len(sc.meshes) - 1, np.eye(4), np.array([1]),
-                                   lightgroup="A"))
+    add_glowing_box(sc, lightgroup="A")
     sc.world_color = np.full(3, 0.05)
     sc.world_lightgroup = "W"
     sc.light_groups = ["A", "B", "W", "Z"]

@@ -14,7 +14,7 @@ import pytest
 import mdlc_core as m
 from mdlc_core.passes import LIGHT_PASSES, divide_even, light_pass_images
 from mdlc_core.settings import VPLSettings
-from scenes import box, corner_scene, floor_scene, look_at
+from scenes import add_glowing_box, box, corner_scene, floor_scene, look_at
 
 SETTINGS = m.RenderSettings(eye_samples=4, indirect=VPLSettings(paths=1000, bounces=2),
                             light_passes=True)
@@ -31,13 +31,10 @@ def passes_scene():
                                    roughness=0.0))
     sc.materials.append(m.Material("glass", np.full(3, 0.95, np.float32), roughness=0.0,
                                    transmission=1.0))
-    sc.materials.append(m.Material("glow", np.zeros(3, np.float32),
-                                   emission=np.array([2.0, 1.5, 1.0], np.float32)))
     sc.instances[2] = replace(sc.instances[2], materials=np.array([1]))
-    for lo, hi, material in (((-1.4, 0.2, 0.0), (-0.6, 0.6, 0.8), 2),
-                             ((-1.6, -0.6, 0.0), (-1.2, -0.2, 0.4), 3)):
-        sc.meshes.append(box(lo, hi))
-        sc.instances.append(m.Instance(len(sc.meshes) - 1, np.eye(4), np.array([material])))
+    sc.meshes.append(box((-1.4, 0.2, 0.0), (-0.6, 0.6, 0.8)))
+    sc.instances.append(m.Instance(len(sc.meshes) - 1, np.eye(4), np.array([2])))
+    add_glowing_box(sc)
     sc.world_color = np.full(3, 0.05)
     return sc
 

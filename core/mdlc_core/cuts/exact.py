@@ -8,8 +8,8 @@ import numpy as np
 
 from ..gather.points import ShadingPoints
 from ..jit import jit
+from ..passes import SLOTS, lobe_slot
 from ..trace.tracer import Tracer
-from ..passes import DIFFUSE, GLOSSY, NO_CHAIN, SLOTS
 from .arrays import L_TIME, LightArrays, gather_points
 from .refine import CutResult
 from .pair_terms import pair_term, shadow_ray
@@ -68,17 +68,16 @@ def _block_sum(coefficient, intensity, group, chain, indirect, a, b, u, occluded
         for i in range(m):
             k = (j - a) * m + i
             g = group[i] if split else -1
-            ind = 1 if indirect[i] or chain[j] != NO_CHAIN else 0
             for lobe in range(u.shape[1]):
                 if u[k, lobe] > 0.0:
-                    kind = chain[j] if chain[j] != NO_CHAIN else (DIFFUSE if lobe == 0 else GLOSSY)
+                    s = lobe_slot(chain[j], lobe, indirect[i])
                     for c in range(3):
                         value = coefficient[j, lobe, c] * intensity[i, c] * u[k, lobe]
                         out[j, c] += value
                         if g >= 0:
                             out_groups[j, g, c] += value
                         if passes:
-                            out_passes[j, kind * 2 + ind, c] += value
+                            out_passes[j, s, c] += value
 
 
 def shade_exact(points: ShadingPoints, lp: LightArrays, tracer: Tracer, light_groups: int = 0,

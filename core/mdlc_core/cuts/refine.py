@@ -34,7 +34,7 @@ from ..gather.points import ShadingPoints
 from ..gather.tree import GatherTree, point_trees
 from ..jit import inline, jit
 from ..lights.tree import LightTree
-from ..passes import DIFFUSE, GLOSSY, NO_CHAIN, SLOTS
+from ..passes import NO_CHAIN, SLOTS, lobe_slot
 from ..scene import LUMINANCE
 from ..settings import CutSettings
 from ..trace.tracer import Tracer
@@ -172,10 +172,7 @@ def _add_split(st, cfg, gp, lp, g, gt, a, lt, b, u, sign):
     split their light take it."""
     light = _light_rep(lt, cfg, g, b)
     k = lp.group[light] if cfg.groups > 0 else -1
-    chain, indirect = NO_CHAIN, 0
-    if cfg.passes:
-        chain = gp.chain[_gather_rep(gt, cfg, g, a, light)]
-        indirect = 1 if lp.indirect[light] or chain != NO_CHAIN else 0
+    chain = gp.chain[_gather_rep(gt, cfg, g, a, light)] if cfg.passes else NO_CHAIN
     for c in range(3):
         scale = sign * lt.node[b, N_INTENSITY + c]
         for lobe in range(gt.lobes):
@@ -183,8 +180,7 @@ def _add_split(st, cfg, gp, lp, g, gt, a, lt, b, u, sign):
             if k >= 0:
                 st.group_total[g, k, c] += value
             if cfg.passes:
-                kind = chain if chain != NO_CHAIN else (DIFFUSE if lobe == 0 else GLOSSY)
-                st.pass_total[g, kind * 2 + indirect, c] += value
+                st.pass_total[g, lobe_slot(chain, lobe, lp.indirect[light]), c] += value
 
 
 @inline

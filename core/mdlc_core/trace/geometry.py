@@ -147,9 +147,13 @@ def _normal_matrices(linear: np.ndarray, mirrored: np.ndarray) -> np.ndarray:
 class _MeshInstances:
     """One mesh and the scene instances that use it, in world space:
     positions p (K, 3, V) float64 (world = M @ [p, 1], metres) and the
-    kept-triangle mask (K, T)."""
+    kept-triangle mask (K, T); object_keep (T,) the mask in the mesh's own
+    coordinates (given, or computed) and shared (K,) the instances that
+    keep exactly those."""
 
-    def __init__(self, meshes: list, instances: list[Instance], mesh_index: int, ids: list[int]):
+    def __init__(self, meshes: list, instances: list[Instance], mesh_index: int, ids: list[int],
+                 object_keep: np.ndarray | None = None):
+        self.index = mesh_index
         self.mesh = mesh = meshes[mesh_index]
         self.ids = np.asarray(ids, np.int64)
         self.instances = [instances[k] for k in ids]
@@ -161,10 +165,11 @@ class _MeshInstances:
         self.keep = np.empty((len(ids), len(self.tri)), bool)
         for k0, k1, t0, t1 in _chunks(len(ids), len(self.tri)):
             self.keep[k0:k1, t0:t1] = _corners(self.p[k0:k1], self.tri[t0:t1])[-1]
-        own = mesh.positions.T.astype(np.float64)[None]
-        self.object_keep = np.concatenate(
-            [_corners(own, self.tri[t0:t1])[-1][0]
-             for _, _, t0, t1 in _chunks(1, len(self.tri))]) if len(self.tri) else np.zeros(0, bool)
+        if object_keep is None:
+            own = mesh.positions.T.astype(np.float64)[None]
+            object_keep = np.concatenate([_corners(own, self.tri[t0:t1])[-1][0]
+                                          for _, _, t0, t1 in _chunks(1, len(self.tri))])
+        self.object_keep = object_keep
         self.shared = (self.keep == self.object_keep[None, :]).all(axis=1)
 
     def material_table(self) -> tuple[np.ndarray, np.ndarray]:
@@ -294,12 +299,7 @@ def build_geometry(scene: Scene, previous: tuple[Scene, Geometry] | None = None)
         moved = _moved_only(scene, placed, inst_time, *previous)
         if moved is not None:
             return moved
-    by_mesh: dict[int, list[int]] = {}
-    for k, inst in enumerate(placed):
-        if scene.meshes[inst.mesh].triangle_count:
-            by_mesh.setdefault(inst.mesh, []).append(k)
-    with np.errstate(invalid="ignore", over="ignore"):  # NaN / inf input is dropped
-        groups = [_MeshInstances(scene.meshes, placed, m, ids) for m, ids in by_mesh.items()]
+    groups = _mesh_groups(scene, placed, range(len(placed)))
     # Per placed instance: kept triangles and vertices (0 if none is kept).
     n_inst = len(placed)
     kept = np.zeros(n_inst, np.int64)
@@ -330,7 +330,7 @@ def build_geometry(scene: Scene, previous: tuple[Scene, Geometry] | None = None)
         tri_start=tri_start, tri_count=kept, shared=shared,
         mirrored=np.linalg.det(matrices[:, :3, :3]) < 0, time=inst_time,
         camera=flags[:, 0], shadow=flags[:, 1],
-        mesh_keep={m: g.object_keep for m, g in zip(by_mesh, groups)})
+        mesh_keep={g.index: g.object_keep for g in groups})
     return Geometry(
         vertices=out.vertices, triangles=out.triangles,
         geometric_normals=out.geometric_normals, corner_normals=out.corner_normals,
@@ -339,6 +339,19 @@ def build_geometry(scene: Scene, previous: tuple[Scene, Geometry] | None = None)
         holdout_mask=flags[tri_instance, 2], tri_terminator=terminator[tri_instance],
         tri_time=inst_time[tri_instance], tri_group=group[tri_instance],
         dropped_triangles=dropped, placed=placements_)
+
+
+def _mesh_groups(scene: Scene, placed: list[Instance], ids, mesh_keep: dict | None = None
+                 ) -> list[_MeshInstances]:
+    """The placements `ids` with triangles, grouped by mesh (first use
+    first); mesh_keep: the meshes' object_keep masks, when known."""
+    by_mesh: dict[int, list[int]] = {}
+    for k in ids:
+        if scene.meshes[placed[k].mesh].triangle_count:
+            by_mesh.setdefault(placed[k].mesh, []).append(k)
+    with np.errstate(invalid="ignore", over="ignore"):  # NaN / inf input is dropped
+        return [_MeshInstances(scene.meshes, placed, m, k, (mesh_keep or {}).get(m))
+                for m, k in by_mesh.items()]
 
 
 def _same_except_matrix(a: Instance, b: Instance) -> bool:
@@ -364,12 +377,7 @@ def _moved_only(scene: Scene, placed: list[Instance], inst_time: np.ndarray,
             return None
         if not np.array_equal(a.matrix, b.matrix):
             moved.append(k)
-    by_mesh: dict[int, list[int]] = {}
-    for k in moved:
-        if scene.meshes[placed[k].mesh].triangle_count:
-            by_mesh.setdefault(placed[k].mesh, []).append(k)
-    with np.errstate(invalid="ignore", over="ignore"):
-        groups = [_MeshInstances(scene.meshes, placed, m, ids) for m, ids in by_mesh.items()]
+    groups = _mesh_groups(scene, placed, moved, pl.mesh_keep)
     for g in groups:
         if not np.array_equal(g.keep.sum(axis=1), pl.tri_count[g.ids]):
             return None  # a moved instance gained or lost triangles: the rows shift
