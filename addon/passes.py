@@ -10,7 +10,8 @@ RENAMED_IN_5 = {"DiffCol": "Diffuse Color", "Emit": "Emission", "Env": "Environm
                 "DiffDir": "Diffuse Direct", "DiffInd": "Diffuse Indirect",
                 "GlossDir": "Glossy Direct", "GlossInd": "Glossy Indirect",
                 "GlossCol": "Glossy Color", "TransDir": "Transmission Direct",
-                "TransInd": "Transmission Indirect", "TransCol": "Transmission Color"}
+                "TransInd": "Transmission Indirect", "TransCol": "Transmission Color",
+                "VolumeDir": "Volume Direct", "VolumeInd": "Volume Indirect"}
 
 
 def pass_name(name: str) -> str:
@@ -29,6 +30,8 @@ LIGHT_PASSES = (
     ("TransDir", 3, "RGB", "COLOR", "use_pass_transmission_direct", "transmission_direct"),
     ("TransInd", 3, "RGB", "COLOR", "use_pass_transmission_indirect", "transmission_indirect"),
     ("TransCol", 3, "RGB", "COLOR", "use_pass_transmission_color", "transmission_color"),
+    ("VolumeDir", 3, "RGB", "COLOR", "cycles.use_pass_volume_direct", "volume_direct"),
+    ("VolumeInd", 3, "RGB", "COLOR", "cycles.use_pass_volume_indirect", "volume_indirect"),
 )
 PASSES = (
     ("Combined", 4, "RGBA", "COLOR", None, "combined"),
@@ -46,19 +49,21 @@ PASSES = (
 
 
 def _enabled(view_layer, flag) -> bool:
-    """Blender's own flags live on the view layer, MDLC's on view_layer.mdlc."""
+    """Blender's own flags live on the view layer, MDLC's on view_layer.mdlc,
+    the volume passes' on view_layer.cycles (False without Cycles)."""
     if flag is None:
         return True
     owner, _, name = flag.rpartition(".")
-    return bool(getattr(getattr(view_layer, owner) if owner else view_layer, name))
+    holder = getattr(view_layer, owner, None) if owner else view_layer
+    return bool(getattr(holder, name, False))
 
 
 NOISY = "Noisy Image"  # Combined before denoising, as Cycles names it
 
 
 def wants_light_passes(view_layer) -> bool:
-    """Whether the view layer asks for a diffuse, glossy or transmission
-    light or colour pass (the core then splits its sums:
+    """Whether the view layer asks for a diffuse, glossy, transmission or
+    volume light or colour pass (the core then splits its sums:
     RenderSettings.light_passes)."""
     return any(_enabled(view_layer, flag) for *_, flag, _ in LIGHT_PASSES)
 

@@ -260,6 +260,10 @@ class MDLC_PT_passes(_MDLCPanel, bpy.types.Panel):
             col = layout.column(heading=heading, align=True)
             for part in ("Direct", "Indirect", "Color"):
                 col.prop(vl, f"use_pass_{heading.lower()}_{part.lower()}", text=part)
+        if getattr(vl, "cycles", None) is not None:  # Cycles keeps the volume passes' flags
+            col = layout.column(heading="Volume", align=True)
+            col.prop(vl.cycles, "use_pass_volume_direct", text="Direct")
+            col.prop(vl.cycles, "use_pass_volume_indirect", text="Indirect")
         col = layout.column(heading="Other", align=True)
         col.prop(vl, "use_pass_emit", text="Emission")
         col.prop(vl, "use_pass_environment")

@@ -15,6 +15,7 @@ from mdlc_core.bsdf.textures import srgb_to_linear
 from mdlc_core.scene import Material, Texture
 
 from .report import Report
+from .volume import export_medium
 
 MISSING_TEXTURE = np.array([1.0, 0.0, 1.0], np.float32)
 _SHADERS = {"BSDF_PRINCIPLED": "Base Color", "BSDF_DIFFUSE": "Color"}
@@ -22,12 +23,26 @@ _LINEAR_SPACES = {"Linear Rec.709", "Non-Color", "Linear", "Raw", "Linear CIE-XY
                   "Scene Linear"}
 
 
-def _output_surface(tree):
+def _output(tree):
+    """The Material Output node Cycles renders with, or None."""
     outs = [n for n in tree.nodes if n.type == "OUTPUT_MATERIAL"]
     for n in outs:
         if n.is_active_output and n.target in ("ALL", "CYCLES"):
-            return n.inputs["Surface"]
-    return outs[0].inputs["Surface"] if outs else None
+            return n
+    return outs[0] if outs else None
+
+
+def _has_surface(mat) -> bool:
+    """Whether the material has a surface shader (without nodes: yes)."""
+    if not mat.use_nodes or mat.node_tree is None:
+        return True
+    surface = _output_surface(mat.node_tree)
+    return surface is not None and surface.is_linked
+
+
+def _output_surface(tree):
+    out = _output(tree)
+    return out.inputs["Surface"] if out is not None else None
 
 
 def _linked_node(socket):
@@ -48,6 +63,8 @@ class MaterialExporter:
     def __init__(self):
         self.materials = []  # mdlc_core Material, by global material id
         self.textures = []  # mdlc_core Texture, by index
+        self.media = []  # mdlc_core Medium, by index (Material.volume)
+        self._medium_of = {}  # material id -> its index in media
         self.converted = 0  # conversions so far (for tests and statistics)
         self._materials = {}  # original material pointer -> id
         self._warnings = {}  # id -> warnings of its conversion
@@ -79,6 +96,7 @@ class MaterialExporter:
             outer, self.report = self.report, Report()
             try:
                 material = self._convert(mat)
+                medium = self._volume(mat)
             finally:
                 warnings, self.report = self.report.warnings, outer
             if index is None:
@@ -87,6 +105,7 @@ class MaterialExporter:
             else:
                 self.materials[index] = material
                 self._stale.discard(index)
+            self._set_medium(index, material, medium, _has_surface(mat))
             self._warnings[index] = warnings
             self.converted += 1
         if index not in self._used:
@@ -95,14 +114,35 @@ class MaterialExporter:
                 self.report.warn(message)
         return index
 
+    def _volume(self, mat):
+        """The Medium of the material's Volume output, or None."""
+        if not mat.use_nodes or mat.node_tree is None:
+            return None
+        output = _output(mat.node_tree)
+        socket = output.inputs.get("Volume") if output is not None else None
+        if socket is None:
+            return None
+        return export_medium(f"Material '{mat.name}'", socket, self.report)
+
+    def _set_medium(self, index: int, material: Material, medium, surface: bool) -> None:
+        """Give material (id index) its medium, reusing the medium slot of
+        an earlier conversion; a volume without a surface shader only
+        bounds its medium."""
+        if medium is None:
+            return
+        slot = self._medium_of.get(index)
+        if slot is None:
+            slot = self._medium_of[index] = len(self.media)
+            self.media.append(medium)
+        else:
+            self.media[slot] = medium
+        material.volume = slot
+        material.surface = surface
+
     def _convert(self, mat) -> Material:
         fallback = Material(mat.name, np.array(mat.diffuse_color[:3], np.float32))
         if not mat.use_nodes or mat.node_tree is None:
             return fallback
-        volume = next((n.inputs["Volume"] for n in mat.node_tree.nodes
-                       if n.type == "OUTPUT_MATERIAL" and n.is_active_output), None)
-        if volume is not None and volume.is_linked:
-            self.report.warn(f"Material '{mat.name}': volumes are not rendered by MDLC yet")
         surface = _output_surface(mat.node_tree)
         shader = _linked_node(surface) if surface is not None else None
         if shader is None:

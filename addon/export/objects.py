@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 from mdlc_core.scene import Instance, Scene, Texture
+from mdlc_core.volume.media import is_closed
 
 from . import compat, motion
 from .camera import border_region, export_camera, export_depth_of_field, render_size
@@ -17,6 +18,7 @@ from .light import export_light
 from .material import MaterialExporter, image_pixels
 from .mesh import export_mesh
 from .report import ExportError, Report
+from .volume import export_medium
 
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
 
@@ -109,7 +111,7 @@ class ExportCache:
     def __init__(self):
         self.meshes = MeshCache()
         self.materials = MaterialExporter()
-        self.world = None  # (colour, texture, warnings) of the last world export
+        self.world = None  # (colour, texture, medium, warnings) of the last world export
         self.world_exports = 0
 
 
@@ -242,12 +244,17 @@ def _export(depsgraph, timings, blur, cache: ExportCache, view_camera):
         world_report = Report()
         cache.world = (*export_world(bscene, world_report), world_report.warnings)
         cache.world_exports += 1
-    scene.world_color, scene.world_texture, world_warnings = cache.world
+    scene.world_color, scene.world_texture, world_medium, world_warnings = cache.world
     for message in world_warnings:
         report.warn(message)
     scene.meshes = list(meshes.meshes)
     scene.materials, scene.textures = list(materials.materials), list(materials.textures)
-    emissive = any(np.any(m.emission > 0) for m in scene.materials)
+    scene.media = list(materials.media)
+    if world_medium is not None:
+        scene.world_medium = len(scene.media)
+        scene.media.append(world_medium)
+    _check_volumes(scene, report)
+    emissive = any(np.any(m.emission > 0) for m in scene.materials + scene.media)
     if not scene.lights and not emissive and not np.any(scene.world_color > 0):
         report.warn("The scene has no lights that emit: the image is black apart "
                     "from visible light shapes. Add a light or give one some power")
@@ -264,6 +271,23 @@ def _export(depsgraph, timings, blur, cache: ExportCache, view_camera):
     return scene, region, report
 
 
+def _check_volumes(scene: Scene, report) -> None:
+    """Warn about meshes that hold a medium but are not closed (their
+    inside is ill-defined: the medium fills what the ray's crossings say)."""
+    open_meshes = sorted({scene.instances[k].name for k in _volume_instances(scene)
+                          if not is_closed(scene.meshes[scene.instances[k].mesh])})
+    if open_meshes:
+        report.warn(f"Objects {', '.join(open_meshes[:5])}{', ...' if len(open_meshes) > 5 else ''} "
+                    "hold a volume but their meshes are not closed: the volume fills only "
+                    "between crossings of the surface and may leak")
+
+
+def _volume_instances(scene: Scene) -> list[int]:
+    mats = scene.materials
+    return [k for k, inst in enumerate(scene.instances)
+            if any(0 <= m < len(mats) and mats[m].volume >= 0 for m in inst.materials)]
+
+
 def _check_unsupported(bscene, report, blur: bool):
     """Scene features MDLC does not render yet: say so instead of silently
     ignoring them."""
@@ -278,18 +302,26 @@ def _check_unsupported(bscene, report, blur: bool):
 
 
 def export_world(bscene, report):
-    """The world as (radiance colour, equirectangular Texture or None):
-    Background colour x strength, with an Environment Texture (equirectangular,
-    default mapping) feeding its colour, or the world colour without nodes.
-    Other node networks are warned about and rendered black."""
+    """The world as (radiance colour, equirectangular Texture or None,
+    Medium of its Volume output or None)."""
     world = bscene.world
     if world is None:
-        return np.zeros(3), None
+        return np.zeros(3), None, None
     tree = world.node_tree if world.use_nodes else None
+    output = None if tree is None else next(
+        (n for n in tree.nodes if n.type == "OUTPUT_WORLD" and n.is_active_output), None)
+    volume = output.inputs.get("Volume") if output is not None else None
+    medium = export_medium(f"World '{world.name}'", volume, report) if volume else None
+    return (*_world_background(world, tree, output, report), medium)
+
+
+def _world_background(world, tree, output, report):
+    """(radiance colour, equirectangular Texture or None): Background
+    colour x strength, with an Environment Texture (equirectangular,
+    default mapping) feeding its colour, or the world colour without nodes.
+    Other node networks are warned about and rendered black."""
     if tree is None:
         return np.array(world.color[:3], np.float64), None
-    output = next((n for n in tree.nodes if n.type == "OUTPUT_WORLD" and n.is_active_output),
-                  None)
     surface = output.inputs["Surface"] if output is not None else None
     node = surface.links[0].from_node if surface is not None and surface.is_linked else None
     if node is None:

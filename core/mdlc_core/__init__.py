@@ -2,10 +2,11 @@
 Blender. Build a `scene.Scene`, then `mdlc_core.render(scene, settings)`.
 
 One sub-package per stage of the pipeline: scene -> camera -> trace ->
-gather -> lights -> bsdf -> cuts -> renderer (docs/architecture.md)."""
+gather -> lights -> bsdf -> volume -> cuts -> renderer (docs/architecture.md)."""
 from .renderer.film import RenderOutput  # noqa: F401
 from .renderer.schedule import Cancelled, Renderer, render  # noqa: F401
-from .scene import Camera, Instance, Light, Material, Mesh, Scene, Texture  # noqa: F401
+from .scene import (Camera, Instance, Light, Material, Medium, Mesh, Scene,  # noqa: F401
+                    Texture)
 from .settings import RenderSettings  # noqa: F401
 
 __version__ = "0.1.0"

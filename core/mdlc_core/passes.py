@@ -8,11 +8,13 @@ lobe's glossy; it is direct from lights, emitters and the world, indirect
 from VPLs. Behind a mirror or glass (a specular first bounce: reflected is
 glossy, refracted transmission) all reflected light is indirect, and what
 the eye ray sees there is direct after one specular bounce and indirect
-after more, as Cycles counts bounces.
+after more, as Cycles counts bounces. Light a medium scatters towards
+the eye at a volume point seen directly is volume light.
 
-Slots of the (..., 6, 3) radiance arrays: kind x 2 + indirect. Cycles
-stores each pass divided by its kind's colour pass (light_pass_images), so
-that (direct + indirect) x colour is the light again.
+Slots of the (..., 8, 3) radiance arrays: kind x 2 + indirect. Cycles
+stores each surface pass divided by its kind's colour pass
+(light_pass_images), so that (direct + indirect) x colour is the light
+again; the volume passes have no colour and are stored as they are.
 """
 from __future__ import annotations
 
@@ -20,12 +22,13 @@ import numpy as np
 
 from .jit import inline
 
-DIFFUSE, GLOSSY, TRANSMISSION = 0, 1, 2
+DIFFUSE, GLOSSY, TRANSMISSION, VOLUME = 0, 1, 2, 3
 NO_CHAIN = -1  # EyeSamples.chain of a ray whose first hit is rough
-SLOTS = 6
+SLOTS = 8
 LIGHT_PASSES = ("diffuse_direct", "diffuse_indirect", "glossy_direct", "glossy_indirect",
-                "transmission_direct", "transmission_indirect")
-COLOR_OF = ("diffuse_color", "glossy_color", "transmission_color")  # RenderOutput fields per kind
+                "transmission_direct", "transmission_indirect", "volume_direct",
+                "volume_indirect")
+COLOR_OF = ("diffuse_color", "glossy_color", "transmission_color", None)  # RenderOutput fields
 
 
 def slot(kind, indirect):
@@ -37,7 +40,10 @@ def slot(kind, indirect):
 def lobe_slot(chain, lobe, vpl):
     """The slot of a gather point's lobe (0 diffuse, else specular) lit by
     a light point (a VPL when vpl), for the compiled sums: behind a
-    specular bounce (chain) everything is that bounce's kind, indirect."""
+    specular bounce (chain) everything is that bounce's kind, indirect; a
+    volume point seen directly (chain VOLUME) is volume light."""
+    if chain == VOLUME:
+        return VOLUME * 2 + (1 if vpl else 0)
     if chain != NO_CHAIN:
         return chain * 2 + 1
     return (DIFFUSE if lobe == 0 else GLOSSY) * 2 + (1 if vpl else 0)
@@ -61,7 +67,8 @@ def light_pass_images(output) -> dict:
     (divide_even), as Cycles stores its Direct and Indirect passes."""
     images = {}
     for k, name in enumerate(LIGHT_PASSES):
-        color = getattr(output, COLOR_OF[k // 2]).astype(np.float64)
         light = output.light_passes[:, :, k].astype(np.float64)
-        images[name] = divide_even(light, color).astype(np.float32)
+        if COLOR_OF[k // 2] is not None:
+            light = divide_even(light, getattr(output, COLOR_OF[k // 2]).astype(np.float64))
+        images[name] = light.astype(np.float32)
     return images

@@ -100,6 +100,10 @@ class Material:
     refraction of glass. With roughness under SHARP_ROUGHNESS a metal
     (metallic 1) is a perfect mirror and a transmissive one (transmission 1)
     clear glass tinted by base_color: eye rays continue through them.
+    volume: the Medium (index into Scene.media) inside closed meshes of this
+    material, -1 for none; surface: False for a material with a volume and
+    no surface shader, whose triangles only bound the medium (rays pass
+    through them).
     """
     name: str
     base_color: np.ndarray = field(default_factory=lambda: np.full(3, 0.8, np.float32))
@@ -111,6 +115,25 @@ class Material:
     specular_tint: np.ndarray = field(default_factory=lambda: np.ones(3, np.float32))
     transmission: float = 0.0
     ior: float = 1.5
+    volume: int = -1
+    surface: bool = True
+
+
+@dataclass
+class Medium:
+    """A homogeneous participating medium (Cycles' Principled Volume,
+    Volume Scatter, Volume Absorption), filling the inside of closed meshes
+    whose material names it (Material.volume) or all space (Scene.world_medium).
+
+    scattering, absorption: RGB coefficients sigma_s, sigma_a (1/m);
+    anisotropy: Henyey-Greenstein g in (-1, 1) (0 isotropic, > 0 forward);
+    emission: RGB radiance emitted per metre of path, W/(m^3 sr) (Cycles:
+    Emission Strength x Emission Color)."""
+    name: str
+    scattering: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    absorption: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    anisotropy: float = 0.0
+    emission: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
 @dataclass
@@ -228,6 +251,11 @@ class Scene:
     emissive instance and the world, direct and indirect, seen directly
     or lit by, counts in its own group (`lightgroup`) if that is listed."""
     world_lightgroup: str = ""
+    media: list[Medium] = field(default_factory=list)
+    world_medium: int = -1
+    """The Medium (index into media) filling all space (the World's Volume
+    output), -1 for none: it attenuates everything, the background and sun
+    light completely (rays to infinity), as in Cycles."""
 
     def group_index(self, name: str) -> int:
         """Index of a light group in light_groups, -1 for none or unlisted."""

@@ -68,7 +68,9 @@ class RenderSettings:
     pixels to render (border), None for the full frame; pairs_per_band,
     max_band_pixels, max_band_gathers: the unit of work between progress
     updates and cancel checks; light_passes: also split the light into
-    Cycles' diffuse, glossy and transmission passes (passes.py)."""
+    Cycles' diffuse, glossy, transmission and volume passes (passes.py);
+    volume_samples: distance samples (volume gather points) per eye-ray
+    segment through media."""
     method: str = "MDLC"
     exact_below: int = 512
     cut: CutSettings = field(default_factory=CutSettings)
@@ -84,3 +86,4 @@ class RenderSettings:
     max_band_gathers: int = 1 << 17
     seed: int = 0
     light_passes: bool = False
+    volume_samples: int = 4

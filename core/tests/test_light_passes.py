@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import mdlc_core as m
-from mdlc_core.passes import LIGHT_PASSES, divide_even, light_pass_images
+from mdlc_core.passes import LIGHT_PASSES, SLOTS, divide_even, light_pass_images
 from mdlc_core.settings import VPLSettings
 from scenes import add_glowing_box, box, corner_scene, floor_scene, look_at
 
@@ -49,7 +49,7 @@ def renders():
 @pytest.mark.parametrize("method", ["EXACT", "MDLC", "LIGHTCUTS"])
 def test_passes_add_up_to_combined(renders, method):
     out = renders[method]
-    assert out.light_passes.shape == out.combined.shape[:2] + (6, 3)
+    assert out.light_passes.shape == out.combined.shape[:2] + (SLOTS, 3)
     assert not out.stats.nonfinite
     rgb = out.combined[..., :3]
     total = out.light_passes.sum(axis=2) + out.emission + out.environment

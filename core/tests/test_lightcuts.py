@@ -45,7 +45,10 @@ def mixed_lights(n=600, seed=0):
     return LightPoints.concatenate([omni, spots, area, sun])
 
 
-def random_points(n, glossy, seed=1):
+def random_points(n, glossy, seed=1, volume=None):
+    """n gather points above z = -0.2; volume: None, or the anisotropy of
+    the half of them that become volume points ("mixed": random in [0,
+    0.9]), with random phase axes and a diffuse weight only."""
     rng = np.random.default_rng(seed)
     pos = np.c_[rng.uniform(-2.5, 2.5, (n, 2)), rng.uniform(-0.2, 0.5, n)]
     normal = rng.normal(size=(n, 3))
@@ -56,7 +59,17 @@ def random_points(n, glossy, seed=1):
     wo /= np.linalg.norm(wo, axis=1, keepdims=True)
     wo = np.where((np.einsum("ij,ij->i", wo, normal) > 0.05)[:, None], wo, normal)
     coef = rng.uniform(0.01, 0.3, (n, 3 if glossy else 1, 3))
-    return ShadingPoints(pos, normal, normal, wo, rng.uniform(0.01, 0.6, n), coef)
+    points = ShadingPoints(pos, normal, normal, wo, rng.uniform(0.01, 0.6, n), coef)
+    if volume is not None:
+        vol = np.arange(n) % 2 == 0
+        g = rng.uniform(0.0, 0.9, n) if volume == "mixed" else np.full(n, float(volume))
+        axis = rng.normal(size=(n, 3))
+        axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+        points.normal[vol] = np.where((g[vol] > 0)[:, None], axis[vol], 0.0)
+        points.geometric_normal = np.where(vol[:, None], 0.0, points.geometric_normal)
+        points.coefficient[vol, 1:] = 0.0
+        points.volume, points.phase_g = vol, np.where(vol, g, 0.0)
+    return points
 
 
 def leaf_sets(tree):
@@ -106,17 +119,20 @@ def gather_leaf_sets(gather, node):
     return gather_leaf_sets(gather, gather.left[node]) + gather_leaf_sets(gather, gather.right[node])
 
 
-@pytest.mark.parametrize("glossy", [False, True])
+@pytest.mark.parametrize("glossy, volume", [(False, None), (True, None), (False, 0.0),
+                                            (True, 0.6), (False, "mixed")])
 @pytest.mark.parametrize("cluster", [1, 8])
-def test_bounds_hold_for_every_pair_of_two_nodes(glossy, cluster):
+def test_bounds_hold_for_every_pair_of_two_nodes(glossy, volume, cluster):
     """The bound of a (gather node, light node) pair is at least the summed
     unoccluded contribution of all its gather points with all its lights,
     for every kind and lobe: for single gather points (Lightcuts) and for
-    gather clusters of 8 points (MDLC's product graph)."""
+    gather clusters of 8 points (MDLC's product graph), of surface points
+    and of volume points (isotropic, g = 0.6, mixed anisotropies) mixed
+    among them."""
     lights = mixed_lights(400)
     tree = build_light_tree(lights, "agglomerative")
     sets = leaf_sets(tree)
-    points = random_points(320, glossy)
+    points = random_points(320, glossy, volume=volume)
     groups = len(points) // cluster
     gather = build_gather_trees(points, np.arange(len(points)) // cluster, groups, 0.5)
     gt, lt = gather_nodes(gather), light_nodes(tree)
@@ -124,7 +140,8 @@ def test_bounds_hold_for_every_pair_of_two_nodes(glossy, cluster):
     members = [gather_leaf_sets(gather, r) for r in gather.roots]
     assert all(len(m) == cluster for m in members)
     rng = np.random.default_rng(5)
-    nodes = rng.choice(np.nonzero(tree.left >= 0)[0], 120, replace=False)
+    nodes = np.concatenate([rng.choice(np.nonzero(tree.left >= 0)[0], 120, replace=False),
+                            rng.choice(np.nonzero(tree.left < 0)[0], 60, replace=False)])
     checked = 0
     for node in nodes:
         leaves = np.array(sets[node])

@@ -35,11 +35,11 @@ N_EMIT, N_DIAGONAL, N_KIND = 12, 13, 14
 LightNodes = namedtuple("LightNodes", ["node", "cone_frame", "child", "rep", "new_id"])
 GatherPoints = namedtuple("GatherPoints", [
     "position", "normal", "geometric_normal", "wo", "alpha", "time", "steps", "terminator",
-    "cutoff", "chain"])
+    "cutoff", "chain", "volume", "phase_g"])
 GatherNodes = namedtuple("GatherNodes", [
     "lobes", "width", "strength", "weight", "centre", "half", "diagonal", "normal_frame",
     "normal_half", "mirror_frame", "mirror_half", "alpha_lo", "alpha_hi", "spec_scale", "k_max",
-    "rep", "left", "right", "roots", "rep_set"])
+    "phase_lo", "phase_hi", "surface", "rep", "left", "right", "roots", "rep_set"])
 
 
 def _f(x):
@@ -133,7 +133,8 @@ def gather_points(points: ShadingPoints) -> GatherPoints:
                         _f(surface_steps(points.position, points.geometric_normal)),
                         _f(points.terminator if smooth else np.zeros((n, 3))),
                         _f(points.terminator_cutoff if smooth else np.zeros(n)),
-                        np.ascontiguousarray(points.chain, np.int8))
+                        np.ascontiguousarray(points.chain, np.int8),
+                        np.ascontiguousarray(points.volume, np.int8), _f(points.phase_g))
 
 
 def gather_weight(gather: GatherTree) -> np.ndarray:
@@ -145,13 +146,18 @@ def gather_weight(gather: GatherTree) -> np.ndarray:
 def gather_nodes(gather: GatherTree) -> GatherNodes:
     half = 0.5 * (gather.hi - gather.lo)
     if gather.glossy:
-        cos_o = np.maximum(gather.cos_o_min, 1e-6)
-        glossy = (_f(frames(gather.mirror_axis)), _f(gather.mirror_half), _f(gather.alpha_lo),
-                  _f(gather.alpha_hi), _f(1.0 / (4.0 * cos_o)), _f(max_k(cos_o)))
+        shiny = gather.surface > 0  # nodes of volume points only have no glossy lobe
+        cos_o = np.where(shiny, np.maximum(gather.cos_o_min, 1e-6), 1.0)
+        glossy = (_f(frames(gather.mirror_axis)), _f(np.maximum(gather.mirror_half, 0.0)),
+                  _f(np.where(shiny, gather.alpha_lo, 1.0)),
+                  _f(np.where(shiny, gather.alpha_hi, 1.0)),
+                  _f(np.where(shiny, 1.0 / (4.0 * cos_o), 0.0)), _f(max_k(cos_o)))
     else:  # unread: the kernels test lobes == 3 first
         glossy = (np.zeros((1, 3, 3)),) + tuple(np.zeros(1) for _ in range(5))
     return GatherNodes(gather.strength.shape[1], gather.width, _f(gather.strength),
                        _f(gather_weight(gather)), _f(0.5 * (gather.lo + gather.hi)), _f(half),
                        _f(2.0 * np.linalg.norm(half, axis=1)), _f(frames(gather.normal_axis)),
-                       _f(gather.normal_half), *glossy, _i(gather.rep), _i(gather.left),
+                       _f(np.maximum(gather.normal_half, 0.0)), *glossy,
+                       _f(np.where(gather.phase_hi >= 0, gather.phase_lo, -1.0)),
+                       _f(gather.phase_hi), _i(gather.surface), _i(gather.rep), _i(gather.left),
                        _i(gather.right), _i(gather.roots), _i(gather.rep_set))

@@ -5,7 +5,11 @@ contribution in luminance is at most G_ub x sum over lobes of lobe_ub x
 (I_B . strength_A,l), with V_ub = 1. The diffuse lobe is bounded by the
 normal cone's cosine, the GGX lobes by D over the mirror cone and alpha
 range (bsdf/microfacet.max_d), 1 / (4 min n . wo) and the largest Schlick
-factor. Compiled (numba), shared by the cut kernel and the tests
+factor. At volume points the diffuse lobe's cosine is the phase
+function's ratio to isotropic (cuts/pair_terms.py), bounded by its value
+at the largest cosine between the node's phase-axis cone and the
+directions to the light box (it grows with the cosine for g >= 0), or by
+its peak when the node's anisotropies differ. Compiled (numba), shared by the cut kernel and the tests
 (core/tests/test_lightcuts.py checks the bounds against brute force).
 
 Every bound holds for every light position in the node's box and every
@@ -27,6 +31,7 @@ import numpy as np
 from ..bsdf.microfacet import max_d
 from ..jit import inline, jit
 from ..lights.points import DIRECTIONAL, ORIENTED
+from ..volume.media import phase_ratio
 from .arrays import (N_CENTRE, N_CLAMP, N_CONE_HALF, N_DIAGONAL, N_EMIT, N_FALLOFF, N_HALF,
                      N_INTENSITY, N_KIND)
 
@@ -64,6 +69,16 @@ def widen(cos_ub, half):
 
 
 @inline
+def phase_bound(cos_ub, g_lo, g_hi):
+    """Bound of phase_ratio over cosines up to cos_ub (>= 0) and
+    anisotropies |g| in [g_lo, g_hi]: its value at cos_ub for one g, else
+    the peak of the largest."""
+    if g_lo == g_hi:
+        return phase_ratio(cos_ub, g_hi)
+    return (1.0 + g_hi) / ((1.0 - g_hi) * (1.0 - g_hi))
+
+
+@inline
 def pair_bound(gt, a, lt, b):
     """Bound (luminance) of the pair (gather node a of GatherNodes gt, light
     node b of LightNodes lt)."""
@@ -79,7 +94,8 @@ def pair_bound(gt, a, lt, b):
         hy += gt.half[a, 1]
         hz += gt.half[a, 2]
     cos_n = widen(max_cosine(gt.normal_frame[a], cx, cy, cz, hx, hy, hz), gt.normal_half[a])
-    if cos_n <= 0.0:
+    volume = gt.phase_hi[a] >= 0.0
+    if cos_n <= 0.0 and not volume:
         return 0.0
     g = 1.0
     if not directional:
@@ -93,7 +109,10 @@ def pair_bound(gt, a, lt, b):
         g *= widen(c, lt.node[b, N_CONE_HALF]) * lt.node[b, N_EMIT]
     ir, ig, ib = lt.node[b, N_INTENSITY + 0], lt.node[b, N_INTENSITY + 1], lt.node[b, N_INTENSITY + 2]
     w = gt.weight[a]
-    m = cos_n * (ir * w[0, 0] + ig * w[0, 1] + ib * w[0, 2])
+    first = cos_n if gt.surface[a] > 0 else 0.0
+    if volume:
+        first = max(first, phase_bound(cos_n, gt.phase_lo[a], gt.phase_hi[a]))
+    m = first * (ir * w[0, 0] + ig * w[0, 1] + ib * w[0, 2])
     if gt.lobes == 3:
         cos_m = widen(max_cosine(gt.mirror_frame[a], cx, cy, cz, hx, hy, hz), gt.mirror_half[a])
         d = max_d(cos_m, gt.alpha_lo[a], gt.alpha_hi[a]) * gt.spec_scale[a]

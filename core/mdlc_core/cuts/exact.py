@@ -49,21 +49,28 @@ def _block_rays(gp, lp, lobes, a, b, u, origin, direction, tmax, time, pair):
 
 
 @jit
-def _block_sum(coefficient, intensity, group, chain, indirect, a, b, u, occluded, pair, n, out,
-               rays, out_groups, out_passes):
+def _block_sum(coefficient, intensity, group, chain, indirect, a, b, u, occluded, transmittance,
+               tr, pair, n, out, rays, out_groups, out_passes):
     """out[j] += sum over visible lights i and lobes l of coefficient[j, l]
-    x intensity[i] x u[pair (j, i), l], and the same into out_groups[j,
+    x intensity[i] x u[pair (j, i), l] x T (with media, the transmittance
+    of the pair's shadow ray, kept per pair in tr), and the same into out_groups[j,
     group[i]] when there are groups and into out_passes[j, slot] (by the
     gather point's chain, the lobe and whether i is a VPL, passes.py) when
     asked for; rays[j] counts the shadow rays."""
     split = out_groups.shape[0] > 0
     passes = out_passes.shape[0] > 0
+    media = 1 if transmittance.shape[0] > 0 else 0
     m = len(intensity)
+    if media:
+        tr[:] = 1.0
     for r in range(n):
         k = pair[r]
         rays[a + k // m] += 1
         if occluded[r]:
             u[k, :] = 0.0
+        elif media:
+            for c in range(3):
+                tr[k, c] = transmittance[r, c]
     for j in range(a, b):
         for i in range(m):
             k = (j - a) * m + i
@@ -72,7 +79,8 @@ def _block_sum(coefficient, intensity, group, chain, indirect, a, b, u, occluded
                 if u[k, lobe] > 0.0:
                     s = lobe_slot(chain[j], lobe, indirect[i])
                     for c in range(3):
-                        value = coefficient[j, lobe, c] * intensity[i, c] * u[k, lobe]
+                        value = (coefficient[j, lobe, c] * intensity[i, c] * u[k, lobe]
+                                 * tr[k * media, c])
                         out[j, c] += value
                         if g >= 0:
                             out_groups[j, g, c] += value
@@ -81,25 +89,25 @@ def _block_sum(coefficient, intensity, group, chain, indirect, a, b, u, occluded
 
 
 def shade_exact(points: ShadingPoints, lp: LightArrays, tracer: Tracer, light_groups: int = 0,
-                light_passes: bool = False) -> CutResult:
+                light_passes: bool = False, media=None) -> CutResult:
     """Every light point of lp (cuts/arrays.light_arrays) for every gather
     point, in blocks of about PAIRS_PER_BLOCK pairs (one Embree batch
     each), as a CutResult per gather point: radiance (P, 3), the pairs
     (cut_size, all M), error bound 0, shadow rays, and, with light_groups >
     0, the radiance of each group and, with light_passes, of each light
-    pass."""
+    pass; media: as for refine.shade_cuts."""
     n, m = len(points), len(lp.point)
     out = np.zeros((n, 3))
     rays = np.zeros(n, np.int64)
     out_groups = np.zeros((n if light_groups else 0, max(1, light_groups), 3))
     out_passes = np.zeros((n if light_passes else 0, SLOTS, 3))
     if n and m:
-        _sum_blocks(points, lp, tracer, out, rays, out_groups, out_passes)
+        _sum_blocks(points, lp, tracer, media, out, rays, out_groups, out_passes)
     return CutResult(out, np.full(n, m, np.int64), np.zeros(n), rays,
                      out_groups if light_groups else None, out_passes if light_passes else None)
 
 
-def _sum_blocks(points, lp, tracer, out, rays, out_groups, out_passes):
+def _sum_blocks(points, lp, tracer, media, out, rays, out_groups, out_passes):
     """Add every block of pairs into out, rays, out_groups and out_passes."""
     gp = gather_points(points)
     coefficient = np.ascontiguousarray(points.coefficient, np.float64)
@@ -110,9 +118,14 @@ def _sum_blocks(points, lp, tracer, out, rays, out_groups, out_passes):
     origin, direction = np.zeros((size, 3), np.float32), np.zeros((size, 3), np.float32)
     tmax, time = np.zeros(size, np.float32), np.zeros(size, np.int32)
     pair = np.zeros(size, np.int64)
+    tr = np.ones((size if media is not None else 1, 3))
+    transmittance = np.ones((0, 3))
     for a in range(0, len(points), block):
         b = min(len(points), a + block)
         k = _block_rays(gp, lp, points.lobes, a, b, u, origin, direction, tmax, time, pair)
-        occluded = tracer.occluded(origin[:k], direction[:k], tmax[:k], time[:k])
+        rays_ = origin[:k], direction[:k], tmax[:k], time[:k]
+        occluded = tracer.occluded(*rays_)
+        if media is not None:
+            transmittance = media.transmittance(*rays_, occluded)
         _block_sum(coefficient, lp.intensity, lp.group, gp.chain, lp.indirect, a, b, u, occluded,
-                   pair, k, out, rays, out_groups, out_passes)
+                   transmittance, tr, pair, k, out, rays, out_groups, out_passes)

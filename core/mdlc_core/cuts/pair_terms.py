@@ -8,7 +8,10 @@ with weight S_j albedo / pi and, for glossy points, the GGX terms s(1 - k)
 and s k with weights S_j F0 and S_j white (bsdf/microfacet.py). G is
 1 / max(d^2 + falloff_offset, min_distance2) for positional lights (times
 the emitter cosine and spread for ORIENTED points, the spot mask for
-spots) and 1 for DIRECTIONAL ones.
+spots) and 1 for DIRECTIONAL ones. At a volume point (GatherPoints.volume)
+the diffuse lobe's max(0, n . w_i) becomes the phase function's ratio to
+isotropic about its phase axis (volume/media.phase_ratio; the weight then
+holds S_j sigma_s T / (pdf 4 pi)) and the specular lobes are zero.
 
 Gather points and light points are the namedtuples of cuts/arrays.py
 (GatherPoints, LightArrays), indexed by j and i.
@@ -22,6 +25,7 @@ import numpy as np
 from ..bsdf.microfacet import lobe_terms
 from ..jit import inline, jit, vectorize
 from ..lights.points import DIRECTIONAL, NO_SPOT, ORIENTED
+from ..volume.media import phase_ratio
 from .arrays import (L_FALLOFF, L_KIND, L_MIN_D2, L_NORMAL, L_POSITION, L_SPOT_COS, L_SPOT_SMOOTH,
                      L_SPREAD_NORM, L_SPREAD_TAN)
 
@@ -109,8 +113,13 @@ def pair_term(gp, j, lp, i, lobes, u):
         ly = -(m[1, 0] * wx + m[1, 1] * wy + m[1, 2] * wz)
         lz = -(m[2, 0] * wx + m[2, 1] * wy + m[2, 2] * wz)
         g *= spot_mask(lx, ly, lz, cos_half, lp.point[i, L_SPOT_SMOOTH])
-    u[0] = g * max(dot3(nx, ny, nz, wx, wy, wz), 0.0)
-    if lobes == 3:
+    if gp.volume[j]:
+        u[0] = g * phase_ratio(dot3(nx, ny, nz, wx, wy, wz), gp.phase_g[j])
+        for lobe in range(1, lobes):
+            u[lobe] = 0.0
+    else:
+        u[0] = g * max(dot3(nx, ny, nz, wx, wy, wz), 0.0)
+    if lobes == 3 and not gp.volume[j]:
         s1, s2 = lobe_terms(nx, ny, nz, gp.wo[j, 0], gp.wo[j, 1], gp.wo[j, 2], wx, wy, wz,
                             gp.alpha[j])
         u[1] = g * s1

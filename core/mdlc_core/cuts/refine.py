@@ -50,7 +50,7 @@ IN_HEAP, IN_FLIGHT = 1, 2  # record flags
 
 CutConfig = namedtuple("CutConfig", [
     "error_ratio", "floor", "pixel_pairs", "max_cut", "roots", "luminance", "light_sets",
-    "gather_sets", "pending", "splits", "groups", "passes"])
+    "gather_sets", "pending", "splits", "groups", "passes", "media"])
 CutState = namedtuple("CutState", [
     # per group
     "total", "cut", "rays", "error", "group_total", "pass_total",
@@ -58,6 +58,8 @@ CutState = namedtuple("CutState", [
     "group", "pending", "heap_len", "free_len", "fresh",
     # per slot region (slot x cap)
     "heap_bound", "heap_rec", "rec_gather", "rec_light", "rec_u", "rec_flags", "free",
+    # per record with media (else one row of ones): the shadow ray's transmittance
+    "rec_tr",
     # the step's shadow rays
     "ray_origin", "ray_direction", "ray_tmax", "ray_time", "ray_slot", "ray_rec",
     # scalars: [next group to start, groups finished]
@@ -84,11 +86,13 @@ class CutResult:
 
 
 def new_state(groups: int, window: int, cap: int, lobes: int, roots: int,
-              light_groups: int = 0, light_passes: bool = False) -> CutState:
+              light_groups: int = 0, light_passes: bool = False, media: bool = False
+              ) -> CutState:
     """Zeroed state for `groups` groups refined `window` at a time, each in
     a region of `cap` records and heap slots, with room for every shadow
-    ray a step can queue, and per group the radiance of each light group
-    and (light_passes) of each light pass."""
+    ray a step can queue, per group the radiance of each light group and
+    (light_passes) of each light pass, and (media) per record the
+    transmittance of its shadow ray."""
     rays = window * (PENDING + roots + 1)
     return CutState(
         np.zeros((groups, 3)), np.zeros(groups, np.int64), np.zeros(groups, np.int64),
@@ -99,7 +103,7 @@ def new_state(groups: int, window: int, cap: int, lobes: int, roots: int,
         np.zeros(window * cap), np.zeros(window * cap, np.int32),
         np.zeros(window * cap, np.int64), np.zeros(window * cap, np.int64),
         np.zeros((window * cap, lobes)), np.zeros(window * cap, np.int8),
-        np.zeros(window * cap, np.int32),
+        np.zeros(window * cap, np.int32), np.ones((window * cap if media else 1, 3)),
         np.zeros((rays, 3), np.float32), np.zeros((rays, 3), np.float32),
         np.zeros(rays, np.float32), np.zeros(rays, np.int32), np.zeros(rays, np.int64),
         np.zeros(rays, np.int64), np.zeros(2, np.int64))
@@ -152,20 +156,23 @@ def _heap_pop(hb, hr, base, n):
 
 
 @inline
-def _add_contribution(st, cfg, gp, lp, g, gt, a, lt, b, u, sign):
-    """total[g] += sign x sum over lobes of strength_a,l x I_b x u_l (and
-    the same split into light groups and passes, when asked for)."""
+def _add_contribution(st, cfg, gp, lp, g, gt, a, lt, b, rec, sign):
+    """total[g] += sign x sum over lobes of strength_a,l x I_b x u_l x T
+    (record rec's terms u and, with media, its shadow ray's transmittance
+    T) (and the same split into light groups and passes, when asked for)."""
+    u = st.rec_u[rec]
+    tr = st.rec_tr[rec * cfg.media]
     for c in range(3):
         s = 0.0
         for lobe in range(gt.lobes):
             s += gt.strength[a, lobe, c] * u[lobe]
-        st.total[g, c] += sign * s * lt.node[b, N_INTENSITY + c]
+        st.total[g, c] += sign * s * lt.node[b, N_INTENSITY + c] * tr[c]
     if cfg.groups > 0 or cfg.passes:
-        _add_split(st, cfg, gp, lp, g, gt, a, lt, b, u, sign)
+        _add_split(st, cfg, gp, lp, g, gt, a, lt, b, u, tr, sign)
 
 
 @jit
-def _add_split(st, cfg, gp, lp, g, gt, a, lt, b, u, sign):
+def _add_split(st, cfg, gp, lp, g, gt, a, lt, b, u, tr, sign):
     """The pair's contribution to the light group of its light
     representative and, lobe by lobe, to the light passes of its
     representatives (passes.py). Called, not inlined: only renders that
@@ -174,7 +181,7 @@ def _add_split(st, cfg, gp, lp, g, gt, a, lt, b, u, sign):
     k = lp.group[light] if cfg.groups > 0 else -1
     chain = gp.chain[_gather_rep(gt, cfg, g, a, light)] if cfg.passes else NO_CHAIN
     for c in range(3):
-        scale = sign * lt.node[b, N_INTENSITY + c]
+        scale = sign * lt.node[b, N_INTENSITY + c] * tr[c]
         for lobe in range(gt.lobes):
             value = scale * gt.strength[a, lobe, c] * u[lobe]
             if k >= 0:
@@ -206,6 +213,8 @@ def _evaluate(gp, gt, lp, lt, cfg, st, s, g, a, b, rec, nray):
     st.rec_gather[rec] = a
     st.rec_light[rec] = b
     st.rec_flags[rec] = 0
+    if cfg.media:
+        st.rec_tr[rec, :] = 1.0
     if lp.point[light, L_TIME] >= 0 and lp.point[light, L_TIME] != gp.time[j]:
         u[:] = 0.0  # the light point exists at another instant
         return nray
@@ -288,7 +297,7 @@ def _start(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
             continue
         rec = _alloc(st, s, cap)
         nray = _evaluate(gp, gt, lp, lt, cfg, st, s, g, a, b, rec, nray)
-        _add_contribution(st, cfg, gp, lp, g, gt, a, lt, b, st.rec_u[rec], 1.0)
+        _add_contribution(st, cfg, gp, lp, g, gt, a, lt, b, rec, 1.0)
         st.cut[g] += 1
         _place(gt, lt, st, s, cap, rec)
     return nray
@@ -304,8 +313,7 @@ def _split(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
     a, b = st.rec_gather[rec], st.rec_light[rec]
     on_gather = gt.left[a] >= 0 and (lt.child[b, 0] < 0 or gather_is_wider(gt, a, lt, b))
     light = _light_rep(lt, cfg, g, b)
-    u = st.rec_u[rec]
-    _add_contribution(st, cfg, gp, lp, g, gt, a, lt, b, u, -1.0)
+    _add_contribution(st, cfg, gp, lp, g, gt, a, lt, b, rec, -1.0)
     if on_gather:
         first, second = gt.left[a], gt.right[a]
         j = _gather_rep(gt, cfg, g, a, light)
@@ -319,10 +327,10 @@ def _split(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
     st.rec_gather[rec] = ka  # the kept child carries u (and a shadow ray in flight) on
     st.rec_light[rec] = kb
     st.rec_flags[rec] = st.rec_flags[rec] & IN_FLIGHT
-    _add_contribution(st, cfg, gp, lp, g, gt, ka, lt, kb, u, 1.0)
+    _add_contribution(st, cfg, gp, lp, g, gt, ka, lt, kb, rec, 1.0)
     other = _alloc(st, s, cap)
     nray = _evaluate(gp, gt, lp, lt, cfg, st, s, g, na, nb, other, nray)
-    _add_contribution(st, cfg, gp, lp, g, gt, na, lt, nb, st.rec_u[other], 1.0)
+    _add_contribution(st, cfg, gp, lp, g, gt, na, lt, nb, other, 1.0)
     st.cut[g] += 1
     for r in range(2):  # one loop, not two inlined copies of the bound (compile time)
         _place(gt, lt, st, s, cap, rec if r == 0 else other)
@@ -342,20 +350,26 @@ def _finish(st, s, cap):
 
 
 @jit
-def refine_step(gp, gt, lp, lt, cfg, st, occluded, nprev, cap):
+def refine_step(gp, gt, lp, lt, cfg, st, occluded, transmittance, nprev, cap):
     """One step: apply the previous step's shadow-ray results (occluded,
-    for its first nprev rays), refine every group of the window, open new
-    groups in free slots. Returns the number of rays queued in st.ray_*."""
+    and with media their transmittance (rgb), for its first nprev rays),
+    refine every group of the window, open new groups in free slots.
+    Returns the number of rays queued in st.ray_*."""
     for r in range(nprev):
         s, rec = st.ray_slot[r], st.ray_rec[r]
         st.pending[s] -= 1
         st.rec_flags[rec] = st.rec_flags[rec] & IN_HEAP
         g = st.group[s]
+        a, b = st.rec_gather[rec], st.rec_light[rec]
         if occluded[r]:
-            u = st.rec_u[rec]
-            _add_contribution(st, cfg, gp, lp, g, gt, st.rec_gather[rec], lt, st.rec_light[rec],
-                              u, -1.0)
-            u[:] = 0.0
+            _add_contribution(st, cfg, gp, lp, g, gt, a, lt, b, rec, -1.0)
+            st.rec_u[rec][:] = 0.0
+        elif cfg.media and (transmittance[r, 0] < 1.0 or transmittance[r, 1] < 1.0
+                            or transmittance[r, 2] < 1.0):
+            _add_contribution(st, cfg, gp, lp, g, gt, a, lt, b, rec, -1.0)
+            for c in range(3):
+                st.rec_tr[rec, c] = transmittance[r, c]
+            _add_contribution(st, cfg, gp, lp, g, gt, a, lt, b, rec, 1.0)
         if st.rec_flags[rec] == 0:  # exact, out of the heap: done with
             _release(st, s, cap, rec)
     groups = len(gt.roots)
@@ -386,7 +400,7 @@ def refine_step(gp, gt, lp, lt, cfg, st, occluded, nprev, cap):
 def shade_cuts(points: ShadingPoints, gather: GatherTree, floor: np.ndarray,
                lights: LightArrays, tree: LightNodes, tracer: Tracer, settings: CutSettings,
                roots: np.ndarray, pixel_pairs: float | None = None,
-               light_groups: int = 0, light_passes: bool = False) -> CutResult:
+               light_groups: int = 0, light_passes: bool = False, media=None) -> CutResult:
     """Radiance reaching the eye through each group of gather points, by a
     cut through the product of its gather tree and the light tree (tree:
     the light tree's LightNodes, lights: its light points' LightArrays).
@@ -397,27 +411,34 @@ def shade_cuts(points: ShadingPoints, gather: GatherTree, floor: np.ndarray,
     cut size)) when pixel_pairs is given (MDLC). roots (G, K), padded with
     -1, are the light-tree roots each group's cut starts from; light_groups:
     the number of light groups to split the radiance into (lights.group);
-    light_passes: split it into the light passes too."""
+    light_passes: split it into the light passes too; media: the scene's
+    volume.tracing.MediaTracer (None without media), which attenuates
+    shadow rays by the media they cross."""
     groups = gather.groups
     gt = gather_nodes(gather)
     cap = settings.max_cut + roots.shape[1] + 1
     window = int(min(max(groups, 1), WINDOW, max(16, WINDOW_BYTES // (cap * (33 + 8 * gt.lobes)))))
-    st = new_state(groups, window, cap, gt.lobes, roots.shape[1], light_groups, light_passes)
+    st = new_state(groups, window, cap, gt.lobes, roots.shape[1], light_groups, light_passes,
+                   media is not None)
     cfg = CutConfig(float(settings.error_ratio), np.ascontiguousarray(floor, np.float64),
                     float(pixel_pairs or 0.0), int(max(1, settings.max_cut)),
                     np.ascontiguousarray(roots, np.int64), LUMINANCE,
                     np.ascontiguousarray(gt.rep_set % tree.rep.shape[1], np.int64),
-                    int(gt.rep.shape[0]), PENDING, SPLITS, int(light_groups), bool(light_passes))
+                    int(gt.rep.shape[0]), PENDING, SPLITS, int(light_groups), bool(light_passes),
+                    int(media is not None))
     gp = gather_points(points)
     occluded = np.zeros(0, np.bool_)
+    transmittance = np.ones((0, 3))
     n = 0
     while True:
-        n = refine_step(gp, gt, lights, tree, cfg, st, occluded, n, cap)
+        n = refine_step(gp, gt, lights, tree, cfg, st, occluded, transmittance, n, cap)
         if n == 0 and st.counters[1] >= groups:
             break
         if n:
-            occluded = tracer.occluded(st.ray_origin[:n], st.ray_direction[:n], st.ray_tmax[:n],
-                                       st.ray_time[:n])
+            rays = st.ray_origin[:n], st.ray_direction[:n], st.ray_tmax[:n], st.ray_time[:n]
+            occluded = tracer.occluded(*rays)
+            if media is not None:
+                transmittance = media.transmittance(*rays, occluded)
     return CutResult(st.total, st.cut, st.error, st.rays,
                      st.group_total if light_groups else None,
                      st.pass_total if light_passes else None)
@@ -426,13 +447,13 @@ def shade_cuts(points: ShadingPoints, gather: GatherTree, floor: np.ndarray,
 def shade_lightcuts(points: ShadingPoints, floor: np.ndarray, lights: LightArrays,
                     tree: LightNodes, light_tree: LightTree, tracer: Tracer,
                     settings: CutSettings, light_groups: int = 0,
-                    light_passes: bool = False) -> CutResult:
+                    light_passes: bool = False, media=None) -> CutResult:
     """Lightcuts (2005): one cut through the light tree per gather point
     (results per point), from the trees of light points that exist at the
     point's time instant; floor (P,) as for shade_cuts."""
     return shade_cuts(points, point_trees(points), floor, lights, tree, tracer, settings,
                       roots_at(light_tree, tree.new_id[light_tree.roots], points.time),
-                      light_groups=light_groups, light_passes=light_passes)
+                      light_groups=light_groups, light_passes=light_passes, media=media)
 
 
 def roots_at(tree: LightTree, roots: np.ndarray, time: np.ndarray) -> np.ndarray:

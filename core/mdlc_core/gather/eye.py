@@ -9,7 +9,8 @@ stratified pattern, its strata paired with the pixel's at random). Rays
 that hit a surface become gather points; what eye rays see directly (light
 shapes, the background) is added outside the light sum. When something
 moves, each sample also gets one of the scene's T time instants, stratified
-per pixel the same way; a volume would add more arrays of the same length.
+per pixel the same way. Media along the rays' segments add volume gather
+points (volume/gather.py).
 """
 from __future__ import annotations
 
@@ -93,6 +94,15 @@ def _mix(h: np.ndarray) -> np.ndarray:
     return h ^ (h >> np.uint64(31))
 
 
+def hashed_uniforms(key: np.ndarray, count: int, salt: int) -> np.ndarray:
+    """(n, count) uniform numbers in [0, 1) from 64-bit keys (n,) (one per
+    eye sample, the same in every band and process) and a salt."""
+    k = np.arange(count, dtype=np.uint64)[None, :]
+    h = _mix(_mix(key.astype(np.uint64) ^ np.uint64(salt & 0xFFFFFFFF))[:, None]
+             ^ (k * np.uint64(0x9E3779B97F4A7C15)))
+    return (h >> np.uint64(11)).astype(np.float64) * (1.0 / 2.0 ** 53)
+
+
 def _pixel_hash(px: np.ndarray, py: np.ndarray, salt: int) -> np.ndarray:
     """A 64-bit hash (n,) of integer pixel coordinates and a salt (the same
     in every band and process)."""
@@ -174,15 +184,22 @@ def pixel_sample_positions(px: np.ndarray, py: np.ndarray, spp: int, filt: Pixel
 def trace_eye_samples(camera: CameraModel, geometry: Geometry, materials: MaterialTable,
                       tracer: Tracer, x: np.ndarray, y: np.ndarray, pixel: np.ndarray,
                       weight: np.ndarray, lens: np.ndarray | None = None,
-                      time: np.ndarray | None = None, seed: int = 0) -> EyeSamples:
+                      time: np.ndarray | None = None, seed: int = 0,
+                      segments: list | None = None) -> EyeSamples:
     """Trace eye rays through raster positions (and lens samples, for a
     camera with depth of field; at time instants, when something moves),
     follow them through mirrors and clear glass, and shade the hits they
-    end on. The passes' depth, normal and albedo are of the first hit."""
+    end on. The passes' depth, normal and albedo are of the first hit.
+    segments: a list to which each traced segment is appended, for the
+    media along them: (rows (K,) sample indices, origin, direction (K, 3),
+    end (K,) metres (the hit, or the ray's limit), throughput (K, 3) the
+    reflectances met before it)."""
     o, d, tmax = camera.generate_rays(x, y, lens, time)
     tri, t, u, v = tracer.intersect(o, d, tmax, time)
     hit = tri >= 0
     n = len(x)
+    if segments is not None:
+        segments.append((np.arange(n), o, d, np.where(hit, t, tmax), np.ones((n, 3))))
     f = _Hits(n)
     rows = np.nonzero(hit)[0]
     f.shade(geometry, materials, rows, o[rows], d[rows], tri[rows], t[rows], u[rows], v[rows])
@@ -198,7 +215,7 @@ def trace_eye_samples(camera: CameraModel, geometry: Geometry, materials: Materi
     throughput = np.ones((n, 3))
     if materials.has_specular:
         o, d, t, hit = _follow_specular(geometry, materials, tracer, f, o, d, t, hit,
-                                        throughput, chain, time, seed)
+                                        throughput, chain, time, seed, segments)
     return EyeSamples(pixel=pixel, weight=np.asarray(weight, np.float64),
                       time=np.zeros(n, np.int32) if time is None else time, hit=hit,
                       covered=covered, origin=o, direction=d, t=np.where(hit, t, np.inf), throughput=throughput,
@@ -280,7 +297,7 @@ class _Hits:
 
 
 def _follow_specular(geometry, materials, tracer, f: _Hits, o, d, t, hit, throughput,
-                     chain: _Chain, time, seed):
+                     chain: _Chain, time, seed, segments):
     """Continue the rays that hit a mirror (Schlick's Fresnel with the base
     colour as F0) or clear glass (dielectric Fresnel: reflected with its
     probability, else refracted and tinted by the base colour), at most
@@ -337,6 +354,9 @@ def _follow_specular(geometry, materials, tracer, f: _Hits, o, d, t, hit, throug
         tri2, t2, u2, v2 = tracer.intersect(o[rows], d[rows], np.full(len(rows), np.inf), when)
         hit[rows] = tri2 >= 0
         t[rows] = t2
+        if segments is not None:
+            segments.append((rows, o[rows], d[rows], np.where(tri2 >= 0, t2, np.inf),
+                             throughput[rows].copy()))
         f.albedo[rows] = f.f0[rows] = f.emission[rows] = 0.0
         f.emission_group[rows] = -1
         f.white[rows] = 0.0

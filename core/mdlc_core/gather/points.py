@@ -22,7 +22,13 @@ class ShadingPoints:
     and terminator_cutoff (P,): where shadow rays of smooth-shaded surfaces
     start near the terminator (trace/shadow.py; None: flat, no offset);
     chain (P,) int8 the kind of the specular bounce the eye ray met first
-    (EyeSamples.chain; passes.NO_CHAIN: none), for the light passes."""
+    (EyeSamples.chain; passes.NO_CHAIN: none; passes.VOLUME: a volume
+    point seen directly), for the light passes; volume (P,) bool, a point
+    in a medium (gather/volume points: `normal` is then its phase axis,
+    the eye ray's direction for forward scattering, its reverse for
+    backward, zero for an isotropic medium, and the diffuse lobe's term is
+    the phase function's ratio to isotropic, media.phase_ratio) with
+    phase_g (P,) its |anisotropy|."""
     position: np.ndarray
     normal: np.ndarray
     geometric_normal: np.ndarray
@@ -34,6 +40,8 @@ class ShadingPoints:
     terminator: np.ndarray | None = None
     terminator_cutoff: np.ndarray | None = None
     chain: np.ndarray | None = None
+    volume: np.ndarray | None = None
+    phase_g: np.ndarray | None = None
 
     def __post_init__(self):
         if self.rep_set is None:
@@ -42,6 +50,10 @@ class ShadingPoints:
             self.time = np.zeros(len(self.position), np.int32)
         if self.chain is None:
             self.chain = np.full(len(self.position), NO_CHAIN, np.int8)
+        if self.volume is None:
+            self.volume = np.zeros(len(self.position), bool)
+        if self.phase_g is None:
+            self.phase_g = np.zeros(len(self.position))
 
     def __len__(self) -> int:
         return len(self.position)
@@ -53,7 +65,34 @@ class ShadingPoints:
                              self.rep_set[idx], self.time[idx],
                              self.terminator[idx] if smooth else None,
                              self.terminator_cutoff[idx] if smooth else None,
-                             self.chain[idx])
+                             self.chain[idx], self.volume[idx], self.phase_g[idx])
+
+    @staticmethod
+    def concatenate(a: "ShadingPoints", b: "ShadingPoints") -> "ShadingPoints":
+        """a's points then b's, with as many lobes as the one with more
+        (missing lobes weigh zero)."""
+        lobes = max(a.lobes, b.lobes)
+
+        def coefficient(p):
+            c = np.zeros((len(p), lobes, 3))
+            c[:, :p.lobes] = p.coefficient
+            return c
+        smooth = a.terminator is not None or b.terminator is not None
+
+        def terminator(p):
+            return p.terminator if p.terminator is not None else np.zeros((len(p), 3))
+
+        def cutoff(p):
+            return p.terminator_cutoff if p.terminator is not None else np.zeros(len(p))
+        join = np.concatenate
+        return ShadingPoints(
+            join([a.position, b.position]), join([a.normal, b.normal]),
+            join([a.geometric_normal, b.geometric_normal]), join([a.wo, b.wo]),
+            join([a.alpha, b.alpha]), join([coefficient(a), coefficient(b)]),
+            join([a.rep_set, b.rep_set]), join([a.time, b.time]),
+            join([terminator(a), terminator(b)]) if smooth else None,
+            join([cutoff(a), cutoff(b)]) if smooth else None,
+            join([a.chain, b.chain]), join([a.volume, b.volume]), join([a.phase_g, b.phase_g]))
 
     @property
     def lobes(self) -> int:

@@ -15,7 +15,9 @@ Every node holds what the pair bounds need: the box of its positions, a
 cone of its shading normals, its summed strength (the lobe coefficients of
 its gather points, S_j x material weight, (L, 3) per node), and for glossy
 points a cone of mirror directions, the range of GGX alpha and the smallest
-n . wo. It has R representatives, independent draws among its gather
+n . wo; for volume points (ShadingPoints.volume) the range of their
+anisotropy, their phase axes in the normal cone (isotropic ones have
+none) and no part in the glossy cones. It has R representatives, independent draws among its gather
 points in proportion to luminance of strength (a child keeps its
 parent's with probability strength_child / strength_parent): a pair of the
 product graph picks one set by its light representative, so the pairs of a
@@ -44,8 +46,9 @@ class GatherTree:
     lo, hi (N, 3) position box (m); strength (N, L, 3); lum (N,) its
     luminance summed over lobes; count (N,) gather points; normal_axis (N,
     3), normal_half (N,) radians; for glossy points (L = 3) mirror_axis,
-    mirror_half, alpha_lo, alpha_hi, cos_o_min (N,), else None; rep (N,)
-    rep (R, N) representative gather points (indices into the
+    mirror_half, alpha_lo, alpha_hi, cos_o_min (N,), else None; phase_lo,
+    phase_hi (N,) the range of the volume points' |anisotropy| (-1: none);
+    surface (N,) surface points (not volume); rep (R, N) representative gather points (indices into the
     ShadingPoints, -1 empty); left, right (N,) children or -1; roots
     (groups,) root node per group (-1 for a group without gather points);
     rep_set (groups,) the light tree's representative set of the group (that
@@ -63,6 +66,9 @@ class GatherTree:
     alpha_lo: np.ndarray | None
     alpha_hi: np.ndarray | None
     cos_o_min: np.ndarray | None
+    phase_lo: np.ndarray
+    phase_hi: np.ndarray
+    surface: np.ndarray
     rep: np.ndarray
     left: np.ndarray
     right: np.ndarray
@@ -136,9 +142,18 @@ def build_gather_trees(points: ShadingPoints, group: np.ndarray, groups: int, sc
     hi[:, leaf] = np.where(valid[..., None], points.position[j], -np.inf)
     strength[:, leaf] = np.where(valid[..., None, None], points.coefficient[j], 0.0)
     count[:, leaf] = valid
-    n_axis[:, leaf] = np.where(valid[..., None], points.normal[j], n_axis[:, leaf])
-    n_half[:, leaf] = np.where(valid, 0.0, EMPTY)
+    volume = valid & points.volume[j]
+    surface = (valid & ~volume).astype(np.int64)
+    p_lo = np.where(volume, points.phase_g[j], np.inf)
+    p_hi = np.where(volume, points.phase_g[j], -1.0)
+    axis = valid & (~volume | (points.phase_g[j] > 0))  # isotropic points have no axis
+    n_axis[:, leaf] = np.where(axis[..., None], points.normal[j], n_axis[:, leaf])
+    n_half[:, leaf] = np.where(axis, 0.0, EMPTY)
     rep[:, :, leaf] = order
+    phase_lo = np.full((groups, width), np.inf)
+    phase_hi = np.full((groups, width), -1.0)
+    n_surface = np.zeros((groups, width), np.int64)
+    phase_lo[:, leaf], phase_hi[:, leaf], n_surface[:, leaf] = p_lo, p_hi, surface
     if glossy:
         m_axis = n_axis.copy()
         m_half = n_half.copy()
@@ -147,10 +162,12 @@ def build_gather_trees(points: ShadingPoints, group: np.ndarray, groups: int, sc
         c_min = np.full((groups, width), np.inf)
         mirror = reflect(points.wo, points.normal)
         cos_o = np.einsum("pi,pi->p", points.normal, points.wo)
-        m_axis[:, leaf] = np.where(valid[..., None], mirror[j], m_axis[:, leaf])
-        a_lo[:, leaf] = np.where(valid, points.alpha[j], np.inf)
-        a_hi[:, leaf] = np.where(valid, points.alpha[j], -np.inf)
-        c_min[:, leaf] = np.where(valid, cos_o[j], np.inf)
+        shiny = surface > 0  # volume points have no glossy lobe
+        m_axis[:, leaf] = np.where(shiny[..., None], mirror[j], m_axis[:, leaf])
+        m_half[:, leaf] = np.where(shiny, 0.0, EMPTY)
+        a_lo[:, leaf] = np.where(shiny, points.alpha[j], np.inf)
+        a_hi[:, leaf] = np.where(shiny, points.alpha[j], -np.inf)
+        c_min[:, leaf] = np.where(shiny, cos_o[j], np.inf)
     lum = strength.sum(axis=2) @ LUMINANCE
     gen = rng(seed + 11)
 
@@ -171,6 +188,9 @@ def build_gather_trees(points: ShadingPoints, group: np.ndarray, groups: int, sc
         strength[:, i] = strength[:, a] + strength[:, b]
         lum[:, i] = lum[:, a] + lum[:, b]
         count[:, i] = count[:, a] + count[:, b]
+        phase_lo[:, i] = np.minimum(phase_lo[:, a], phase_lo[:, b])
+        phase_hi[:, i] = np.maximum(phase_hi[:, a], phase_hi[:, b])
+        n_surface[:, i] = n_surface[:, a] + n_surface[:, b]
         n_axis[:, i], n_half[:, i] = merged_cone(n_axis, n_half, a, b)
         if glossy:
             m_axis[:, i], m_half[:, i] = merged_cone(m_axis, m_half, a, b)
@@ -209,7 +229,7 @@ def build_gather_trees(points: ShadingPoints, group: np.ndarray, groups: int, sc
                       flat(n_half), flat(m_axis) if glossy else None,
                       flat(m_half) if glossy else None, flat(a_lo) if glossy else None,
                       flat(a_hi) if glossy else None, flat(c_min) if glossy else None,
-                      rep.reshape(sets, n), flat(left), flat(right), roots,
+                      flat(phase_lo), flat(phase_hi), flat(n_surface), rep.reshape(sets, n), flat(left), flat(right), roots,
                       points.rep_set[np.minimum(start, max(0, p - 1))], width)
 
 

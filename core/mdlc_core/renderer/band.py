@@ -22,6 +22,7 @@ from ..lights.visible import emitted_radiance
 from ..lights.world import background
 from ..passes import SLOTS, slot as pass_slot
 from ..scene import LUMINANCE
+from ..volume.gather import volume_points
 from .film import BACKGROUND_DEPTH
 from .prepared import PreparedScene
 
@@ -109,10 +110,10 @@ def _light_sum(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight
         out = _mdlc(p, points, slot, weight, n, seconds)
     else:  # one result per gather point
         if method == "EXACT":
-            res = shade_exact(points, p.light_arrays, p.tracer, k, passes)
+            res = shade_exact(points, p.light_arrays, p.tracer, k, passes, p.media)
         else:
             res = shade_lightcuts(points, weight * floor, p.light_arrays, p.light_nodes, p.tree,
-                                  p.tracer, p.settings.cut, k, passes)
+                                  p.tracer, p.settings.cut, k, passes, p.media)
         out = _per_pixel(res, slot, n)
         out["max_cut"] = int(res.cut_size.max(initial=0))
     seconds["lights_sum"] = time.perf_counter() - t0
@@ -140,15 +141,26 @@ def _mdlc(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.
     tree, st = p.tree, p.settings
     pixel_weight = np.bincount(slot, weights=weight, minlength=n)
     floor = pixel_weight * st.cut.floor
-    t0 = time.perf_counter()
     always = np.where(tree.root_time < 0, p.light_nodes.new_id[tree.roots], -1)
-    gather = build_gather_trees(points, slot, n, p.normal_scale, st.seed)
-    seconds["gather_trees"] = time.perf_counter() - t0
     k = len(p.scene.light_groups)
-    res = shade_cuts(points, gather, floor, p.light_arrays, p.light_nodes, p.tracer, st.cut,
-                     np.broadcast_to(always, (n, len(always))), st.cut.pixel_pairs, k,
-                     st.light_passes)
-    out = _per_pixel(res, np.arange(n), n)
+    out = None
+    for pixels in _size_classes(slot, n):
+        t0 = time.perf_counter()
+        if len(pixels) == n:
+            sub, sub_slot = points, slot
+        else:  # the pixels of one gather-tree size
+            local = np.full(n, -1, np.int64)
+            local[pixels] = np.arange(len(pixels))
+            keep = np.nonzero(local[slot] >= 0)[0]
+            sub, sub_slot = points.subset(keep), local[slot[keep]]
+        gather = build_gather_trees(sub, sub_slot, len(pixels), p.normal_scale, st.seed)
+        seconds["gather_trees"] = seconds.get("gather_trees", 0.0) + time.perf_counter() - t0
+        res = shade_cuts(sub, gather, floor[pixels], p.light_arrays, p.light_nodes, p.tracer,
+                         st.cut, np.broadcast_to(always, (len(pixels), len(always))),
+                         st.cut.pixel_pairs, k, st.light_passes, p.media)
+        more = _per_pixel(res, pixels, n)
+        out = more if out is None else {key: None if v is None else v + more[key]
+                                        for key, v in out.items()}
     if (tree.root_time >= 0).any():
         instants = p.scene.time_instants
         key = slot.astype(np.int64) * instants + points.time
@@ -169,11 +181,24 @@ def _mdlc(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.
         sub_floor = np.maximum(share * st.cut.floor,
                                always_lum[pixel] * share / np.maximum(pixel_weight[pixel], 1e-30))
         res = shade_cuts(sub, gather, sub_floor, p.light_arrays, p.light_nodes, p.tracer,
-                         st.cut, roots, st.cut.pixel_pairs, k, st.light_passes)
+                         st.cut, roots, st.cut.pixel_pairs, k, st.light_passes, p.media)
         more = _per_pixel(res, pixel, n)
         out = {key: None if v is None else v + more[key] for key, v in out.items()}
     out["max_cut"] = int(out["cut"].max(initial=0))
     return out
+
+
+def _size_classes(slot: np.ndarray, n: int) -> list[np.ndarray]:
+    """The band's pixels grouped by their gather trees' padded size (the
+    next power of two of their gather points), so that pixels with many
+    volume points do not widen every pixel's tree: [arange(n)] when one
+    size serves all (within a factor of 4)."""
+    counts = np.bincount(slot, minlength=n)
+    size = np.ceil(np.log2(np.maximum(counts, 1))).astype(np.int64)
+    lo, hi = int(size.min(initial=0)), int(size.max(initial=0))
+    if hi - lo <= 2:
+        return [np.arange(n)]
+    return [np.nonzero(size == c)[0] for c in np.unique(size)]
 
 
 def shade_band(p: PreparedScene, px: np.ndarray, py: np.ndarray) -> BandResult:
@@ -187,16 +212,32 @@ def shade_band(p: PreparedScene, px: np.ndarray, py: np.ndarray) -> BandResult:
     lens = lens_samples(px, py, spp, seed) if p.scene.camera.has_lens else None
     instants = p.scene.time_instants
     when = time_samples(px, py, spp, instants, seed) if instants > 1 else None
+    segments = [] if p.media is not None else None
     s = trace_eye_samples(p.camera, p.geometry, p.materials, p.tracer,
-                          x, y, slot, weight, lens, when, seed)
-    t1 = time.perf_counter()
-    lit = s.hit & ~s.holdout & (s.weight > 0) & (s.throughput.max(axis=1) > 0)
+                          x, y, slot, weight, lens, when, seed, segments)
     # Each sample of a pixel uses another representative set, shifted per pixel.
     sample = np.arange(len(x)) % spp
     rep_set = sample + (px.astype(np.int64) * 7919 + py.astype(np.int64) * 104729)[slot]
-    points = shading_points(s, lit, rep_set[lit])
     n = len(px)
-    lights_sum = _light_sum(p, points, slot[lit], s.weight[lit], n)
+    media_emitted = np.zeros((len(x), 3))
+    if p.media is not None:  # attenuates s.throughput by the media
+        key = (py.astype(np.int64) * p.scene.camera.width + px)[slot] * spp + sample + seed
+        volume, vol_sample, media_emitted = volume_points(
+            p.media, s, segments, max(1, p.settings.volume_samples), key, rep_set)
+    t1 = time.perf_counter()
+    lit = s.hit & ~s.holdout & (s.weight > 0) & (s.throughput.max(axis=1) > 0)
+    points = shading_points(s, lit, rep_set[lit])
+    gather_slot, gather_weight = slot[lit], s.weight[lit]
+    if p.media is not None and len(volume):
+        points = ShadingPoints.concatenate(points, volume)
+        gather_slot = np.concatenate([gather_slot, slot[vol_sample]])
+        # A volume point's share of its sample's floor weight.
+        gather_weight = np.concatenate([gather_weight, s.weight[vol_sample]
+                                        / max(1, p.settings.volume_samples)])
+        order = np.argsort(gather_slot, kind="stable")  # gather trees want pixel order
+        points, gather_slot, gather_weight = (points.subset(order), gather_slot[order],
+                                              gather_weight[order])
+    lights_sum = _light_sum(p, points, gather_slot, gather_weight, n)
     shapes, shape_group = emitted_radiance(p.shapes, s.origin, s.direction, s.t)
     # The background seen directly (unless the film is transparent) and
     # in mirrors and through glass.
@@ -204,7 +245,8 @@ def shade_band(p: PreparedScene, px: np.ndarray, py: np.ndarray) -> BandResult:
     world = np.zeros_like(shapes)
     world[seen] = background(p.scene, s.direction[seen])
     scale = s.weight[:, None] * s.throughput * ~s.holdout[:, None]
-    shapes, emitted, world = shapes * scale, s.emission * scale, world * scale
+    shapes, world = shapes * scale, world * scale
+    emitted = s.emission * scale + s.weight[:, None] * media_emitted
     direct = shapes + emitted + world
     # The Emission and Environment passes are what the camera sees
     # directly; seen in mirrors or through glass it is light of a
@@ -236,7 +278,7 @@ def shade_band(p: PreparedScene, px: np.ndarray, py: np.ndarray) -> BandResult:
     floor = p.settings.cut.floor
     return BandResult(
         rgb=rgb,
-        gathers=np.bincount(slot, weights=lit, minlength=n)[:, None],
+        gathers=np.bincount(gather_slot, minlength=n).astype(np.float64)[:, None],
         cut=lights_sum["cut"][:, None],
         rays=lights_sum["rays"][:, None],
         bound=(lights_sum["bound"] / np.maximum(rgb @ LUMINANCE, floor))[:, None],

@@ -24,6 +24,8 @@ from ..scene import Scene
 from ..settings import METHODS, RenderSettings
 from ..trace.geometry import build_geometry
 from ..trace.tracer import Tracer
+from ..volume.media import media_table
+from ..volume.tracing import MediaTracer
 from .film import RenderStats
 
 
@@ -42,7 +44,8 @@ def light_inputs(settings: RenderSettings) -> tuple:
 
 class PreparedScene:
     """A scene and its settings prepared for shading: camera, geometry,
-    tracer, materials, lights (LightPoints, VPLs included) and
+    tracer, materials, media (volume.tracing.MediaTracer; None without
+    media), lights (LightPoints, VPLs included) and
     light_arrays (the same for the compiled kernels), tree and light_nodes
     (LightTree and its kernel arrays; None when the method sums every pair
     exactly), shapes (the light shapes eye rays see), filter,
@@ -84,6 +87,11 @@ class PreparedScene:
             self.materials = MaterialTable(scene)
         else:
             self._take(previous, "materials")
+        if stale & {"geometry", "materials"}:
+            table = media_table(scene, self.geometry)
+            self.media = MediaTracer(table, self.tracer, self.geometry) if table else None
+        else:
+            self._take(previous, "media")
         if "lights" in stale:
             self._build_lights()
         else:

@@ -45,6 +45,11 @@ class Placements:
     camera: np.ndarray
     shadow: np.ndarray
     mesh_keep: dict
+    boundary: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.boundary is None:
+            self.boundary = np.zeros(len(self.mesh), bool)
 
 
 @dataclass
@@ -317,8 +322,10 @@ def build_geometry(scene: Scene, previous: tuple[Scene, Geometry] | None = None)
         for g in groups:
             _write_instances(g, out, tri_start, vertex_start)
     tri_instance = np.repeat(np.arange(n_inst, dtype=np.int32), kept)
+    boundary, bare = _volume_flags(scene, placed)
     flags = np.array([(i.visible_camera, i.visible_shadow, i.holdout)
                       for i in placed], bool).reshape(-1, 3)
+    flags[bare, :2] = False
     terminator = np.array([i.shadow_terminator for i in placed], np.float32)
     group = np.array([scene.group_index(i.lightgroup) for i in placed], np.int32)
     shared = np.zeros(n_inst, bool)
@@ -330,7 +337,7 @@ def build_geometry(scene: Scene, previous: tuple[Scene, Geometry] | None = None)
         tri_start=tri_start, tri_count=kept, shared=shared,
         mirrored=np.linalg.det(matrices[:, :3, :3]) < 0, time=inst_time,
         camera=flags[:, 0], shadow=flags[:, 1],
-        mesh_keep={g.index: g.object_keep for g in groups})
+        mesh_keep={g.index: g.object_keep for g in groups}, boundary=boundary)
     return Geometry(
         vertices=out.vertices, triangles=out.triangles,
         geometric_normals=out.geometric_normals, corner_normals=out.corner_normals,
@@ -339,6 +346,20 @@ def build_geometry(scene: Scene, previous: tuple[Scene, Geometry] | None = None)
         holdout_mask=flags[tri_instance, 2], tri_terminator=terminator[tri_instance],
         tri_time=inst_time[tri_instance], tri_group=group[tri_instance],
         dropped_triangles=dropped, placed=placements_)
+
+
+def _volume_flags(scene: Scene, placed: list[Instance]) -> tuple[np.ndarray, np.ndarray]:
+    """Per placement: whether a material of it holds a medium, and whether
+    all of them are volumes without a surface (the instance is only a
+    medium's boundary)."""
+    mats = scene.materials
+
+    def slots(inst):
+        return [mats[m] for m in inst.materials if 0 <= m < len(mats)]
+    boundary = np.array([any(m.volume >= 0 for m in slots(i)) for i in placed], bool)
+    bare = np.array([bool(slots(i)) and all(m.volume >= 0 and not m.surface for m in slots(i))
+                     for i in placed], bool)
+    return boundary.reshape(-1), bare.reshape(-1)
 
 
 def _mesh_groups(scene: Scene, placed: list[Instance], ids, mesh_keep: dict | None = None

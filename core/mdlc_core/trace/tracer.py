@@ -187,7 +187,9 @@ class Tracer:
     mesh BVHs are taken over for meshes that are the same objects (an
     edit that moves instances rebuilds only the scenes of instances).
     Queries take `time` (N,), the time instant of each ray, which only
-    matters when something moves. The ray counters (camera_rays,
+    matters when something moves. boundaries: the scenes of the placements
+    that bound media (Placements.boundary), walked by volume/walk.py; None
+    when there are none. The ray counters (camera_rays,
     shadow_rays, light_rays) and `seconds`, the thread seconds spent inside
     Embree per kind of ray ("camera", "shadow", "light"), are safe to update
     from several threads.
@@ -201,11 +203,28 @@ class Tracer:
             self.shadow = self.camera
         else:
             self.shadow = _TimedScenes(self.bvhs, pl.shadow, pl.time)
+        self.boundaries = _TimedScenes(self.bvhs, pl.boundary, pl.time) if pl.boundary.any() \
+            else None
         self.shadow_rays = 0
         self.camera_rays = 0
         self.light_rays = 0
         self.seconds = dict(camera=0.0, shadow=0.0, light=0.0)
         self._count_lock = threading.Lock()  # bands trace from several threads
+
+    def boundary_arrays(self) -> tuple:
+        """The boundary scenes as volume/walk.py reads them: (handles (S,)
+        uint64, scene time (S,) int32 (-1: always), offset (S,) int64 into
+        starts, starts (I,) int64 the first Geometry row of each instance)."""
+        b = self.boundaries
+        scenes = [] if b is None else [(b.static, -1)] + [(s, t) for t, s in b.moving.items()]
+        scenes = [(s, t) for s, t in scenes if not s.empty]
+        handles = np.array([s.bvh.handle for s, _ in scenes], np.uint64)
+        times = np.array([t for _, t in scenes], np.int32)
+        sizes = np.array([len(s.start) for s, _ in scenes], np.int64)
+        offset = np.cumsum(sizes) - sizes
+        starts = (np.concatenate([s.start for s, _ in scenes]) if scenes
+                  else np.zeros(0, np.int64)).astype(np.int64)
+        return handles, times, offset.astype(np.int64), starts
 
     def _count(self, kind: str, n: int) -> None:
         with self._count_lock:

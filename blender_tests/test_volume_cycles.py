@@ -1,0 +1,131 @@
+"""Volumes: Principled Volume, Volume Scatter and Volume Absorption on
+meshes and on the World export as media, and MDLC renders a spot light's
+shaft in fog as Cycles does (CPU, direct light: single scattering)."""
+import bpy
+import numpy as np
+import pytest
+
+import harness
+from addon.export import export_scene
+from addon.passes import pass_name
+
+RES = (64, 36)
+
+
+def volume_material(name, kind="ShaderNodeVolumePrincipled", surface=False, **inputs):
+    """A material whose Volume output is a `kind` node with these socket
+    values; its Surface output is unlinked unless `surface`."""
+    mat = bpy.data.materials.new(name)
+    mat.use_nodes = True
+    nodes = mat.node_tree.nodes
+    out = next(n for n in nodes if n.type == "OUTPUT_MATERIAL")
+    if not surface:
+        for link in list(out.inputs["Surface"].links):
+            mat.node_tree.links.remove(link)
+    node = nodes.new(kind)
+    for key, value in inputs.items():
+        node.inputs[key].default_value = value
+    mat.node_tree.links.new(node.outputs[0], out.inputs["Volume"])
+    return mat
+
+
+def fog_box(mat, size=8.0, location=(0, 0, 1)):
+    bpy.ops.mesh.primitive_cube_add(size=size, location=location)
+    ob = bpy.context.object
+    ob.name = "Fog"
+    ob.data.materials.append(mat)
+    return ob
+
+
+def test_volume_shaders_export_as_media(scene):
+    """Cycles' coefficients (kernel/svm/closure.h): Principled sigma_s =
+    density x colour, sigma_a = density (1 - colour)(1 - sqrt(absorption
+    colour)); Volume Absorption sigma_a = density (1 - colour); a volume
+    without a surface shader only bounds its medium; a world volume fills
+    space."""
+    fog_box(volume_material("Fog", Density=0.5, Color=(0.8, 0.6, 0.4, 1),
+                            **{"Absorption Color": (0.25, 0.0, 1.0, 1), "Anisotropy": 0.3}))
+    ink = volume_material("Ink", "ShaderNodeVolumeAbsorption", surface=True, Density=2.0,
+                          Color=(0.5, 1.0, 0.0, 1))
+    bpy.data.objects["Cube"].data.materials[0] = ink
+    world = scene.world
+    world.use_nodes = True
+    scatter = world.node_tree.nodes.new("ShaderNodeVolumeScatter")
+    scatter.inputs["Density"].default_value = 0.01
+    out = next(n for n in world.node_tree.nodes if n.type == "OUTPUT_WORLD")
+    world.node_tree.links.new(scatter.outputs[0], out.inputs["Volume"])
+    core, _, report = export_scene(bpy.context.evaluated_depsgraph_get())
+    by_name = {m.name: m for m in core.materials}
+    fog, cube = by_name["Fog"], by_name["Ink"]
+    assert fog.volume >= 0 and not fog.surface and cube.volume >= 0 and cube.surface
+    medium = core.media[fog.volume]
+    color = np.array([0.8, 0.6, 0.4])
+    assert np.allclose(medium.scattering, 0.5 * color)
+    assert np.allclose(medium.absorption, 0.5 * (1 - color) * (1 - np.sqrt([0.25, 0.0, 1.0])))
+    assert medium.anisotropy == pytest.approx(0.3)
+    assert np.allclose(core.media[cube.volume].absorption, 2.0 * np.array([0.5, 0.0, 1.0]))
+    assert not core.media[cube.volume].scattering.any()
+    assert core.world_medium >= 0
+    assert np.allclose(core.media[core.world_medium].scattering, 0.01 * 0.8)
+    assert not report.warnings, report.warnings
+
+
+def test_open_volume_mesh_is_warned_about(scene):
+    from addon.engine import last_render
+    bpy.ops.mesh.primitive_plane_add(size=4.0, location=(0, 0, 1.5))
+    bpy.context.object.name = "Sheet"
+    bpy.context.object.data.materials.append(volume_material("Fog", Density=0.2))
+    out = harness.render_mdlc(scene, eye_samples=1)
+    assert np.isfinite(out["Combined"]).all()
+    said = " ".join(last_render["warnings"])
+    assert "Sheet hold a volume but their meshes are not closed" in said
+
+
+def shaft_scene(world_fog: bool, anisotropy=0.0):
+    """The factory cube on a floor, lit by a narrow spot light from above
+    through fog (a box of Principled Volume around them, or the World's
+    volume), seen by the factory camera."""
+    scene = harness.factory_scene(RES)
+    harness.diffuse_materials()
+    harness.add_floor(0.5, size=12.0)
+    light = bpy.data.objects["Light"]
+    light.data.type = "SPOT"
+    light.data.energy = 3000.0
+    light.data.spot_size = 0.5
+    light.data.spot_blend = 0.2
+    light.location = (2.0, 1.0, 4.5)
+    light.rotation_euler = (0.25, 0.3, 0.0)
+    fog = dict(Density=0.15, Color=(0.9, 0.9, 0.9, 1), Anisotropy=anisotropy)
+    if world_fog:
+        world = scene.world
+        world.use_nodes = True
+        node = world.node_tree.nodes.new("ShaderNodeVolumePrincipled")
+        for key, value in fog.items():
+            node.inputs[key].default_value = value
+        out = next(n for n in world.node_tree.nodes if n.type == "OUTPUT_WORLD")
+        world.node_tree.links.new(node.outputs[0], out.inputs["Volume"])
+    else:
+        fog_box(volume_material("Fog", **fog), size=9.0, location=(0, 0, 2.5))
+    return scene
+
+
+@pytest.mark.parametrize("world_fog, anisotropy", [(False, 0.0), (True, 0.0), (False, 0.6)])
+def test_light_shaft_in_fog_matches_cycles(world_fog, anisotropy):
+    """A spot light's shaft in fog against Cycles at 1024 samples: mean
+    relative error away from edges within 8%, energy within 3%; the Volume
+    Direct pass holds the fog's light."""
+    scene = shaft_scene(world_fog, anisotropy)
+    bpy.context.view_layer.cycles.use_pass_volume_direct = True
+    ours = harness.render_mdlc(scene, eye_samples=64)
+    ref = harness.render_cycles(scene, 1024)
+    a, b = ours["Combined"], ref["Combined"]
+    err = harness.relative_error(a, b, edge_contrast=4.0)
+    ratio = a[..., :3].sum() / b[..., :3].sum()
+    vol = pass_name("VolumeDir")
+    share = ours[vol].sum() / a[..., :3].sum()
+    ref_share = ref[vol].sum() / b[..., :3].sum()
+    print(f"\nfog world={world_fog} g={anisotropy}: error {100 * err:.2f}%, energy {ratio:.4f}, "
+          f"volume share {share:.3f} (Cycles {ref_share:.3f})")
+    assert err < 0.08
+    assert abs(ratio - 1) < 0.03
+    assert abs(share / ref_share - 1) < 0.05

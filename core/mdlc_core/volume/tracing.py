@@ -1,0 +1,102 @@
+"""Media queries on batches of rays, split across threads: the
+transmittance of shadow rays and, along eye segments, transmittance,
+emission and distance samples (volume/walk.py does the walking).
+
+Arrays are those of trace/tracer.py: origins, directions (N, 3), tmax
+(N,) metres (inf: to infinity), time (N,) instants.
+"""
+from __future__ import annotations
+
+import threading
+import time as clock
+
+import numpy as np
+
+from ..parallel import map_ranges
+from ..trace import embree
+from ..trace.geometry import Geometry
+from ..trace.tracer import Tracer
+from . import walk
+from .media import MediaTable
+
+
+class MediaTracer:
+    """A MediaTable with the tracer's boundary scenes. Counts the rays it
+    walks (shadow_rays, eye_rays) and the thread seconds (`seconds`)."""
+
+    def __init__(self, media: MediaTable, tracer: Tracer, geometry: Geometry):
+        self.media = media
+        self.tracer = tracer
+        self._scenes = tracer.boundary_arrays()
+        self._geometry = (np.ascontiguousarray(geometry.vertices, np.float32),
+                          np.ascontiguousarray(geometry.triangles, np.int64),
+                          np.ascontiguousarray(media.row_medium, np.int32))
+        m = media
+        self._coefficients = (np.ascontiguousarray(m.extinction, np.float64),
+                              np.ascontiguousarray(m.scattering, np.float64),
+                              np.ascontiguousarray(m.anisotropy, np.float64))
+        self.shadow_rays = 0
+        self.eye_rays = 0
+        self.seconds = 0.0
+        self._lock = threading.Lock()
+
+    def _count(self, name: str, n: int, seconds: float) -> None:
+        with self._lock:
+            setattr(self, name, getattr(self, name) + n)
+            self.seconds += seconds
+
+    def transmittance(self, o, d, tmax, time, occluded) -> np.ndarray:
+        """(N, 3) the media's transmittance along shadow rays (0 where
+        occluded)."""
+        n = len(o)
+        out = np.zeros((n, 3))
+        if n == 0:
+            return out
+        o32, d32 = np.ascontiguousarray(o, np.float32), np.ascontiguousarray(d, np.float32)
+        t = np.ascontiguousarray(tmax, np.float64)
+        when = np.ascontiguousarray(time if time is not None else np.zeros(n), np.int32)
+        occ = np.ascontiguousarray(occluded, np.bool_)
+
+        def run(a, b):
+            t0 = clock.perf_counter()
+            _, f, u, record = embree.scratch()
+            walk.transmittance_loop(embree._INTERSECT, *self._scenes, *self._geometry,
+                                    *self._coefficients, self.media.world, o32[a:b], d32[a:b],
+                                    t[a:b], when[a:b], occ[a:b], out[a:b], f, u, record,
+                                    *walk.scratch(len(self.media.extinction)))
+            self._count("shadow_rays", b - a, clock.perf_counter() - t0)
+
+        map_ranges(run, n)
+        return out
+
+    def eye_segments(self, o, d, tmax, time, samples: np.ndarray):
+        """Along eye segments: (through (N, 3) transmittance, emitted (N, 3)
+        radiance the media emit along them, dist (N, K) distance samples for
+        the uniform stratified numbers samples (N, K) (inf: none), weight
+        (N, K, 3) T sigma_s / (pdf K) and phase_g (N, K) anisotropy there);
+        see walk.eye_media_loop."""
+        n, k = samples.shape
+        through, emitted = np.ones((n, 3)), np.zeros((n, 3))
+        dist, weight, phase_g = np.full((n, k), np.inf), np.zeros((n, k, 3)), np.zeros((n, k))
+        if n == 0:
+            return through, emitted, dist, weight, phase_g
+        o32, d32 = np.ascontiguousarray(o, np.float32), np.ascontiguousarray(d, np.float32)
+        t = np.ascontiguousarray(tmax, np.float64)
+        when = np.ascontiguousarray(time if time is not None else np.zeros(n), np.int32)
+        u_k = np.ascontiguousarray(samples, np.float64)
+
+        def run(a, b):
+            t0 = clock.perf_counter()
+            _, f, u, record = embree.scratch()
+            walk.eye_media_loop(embree._INTERSECT, *self._scenes, *self._geometry,
+                                *self._coefficients,
+                                np.ascontiguousarray(self.media.emission, np.float64),
+                                self.media.world, o32[a:b], d32[a:b], t[a:b], when[a:b],
+                                u_k[a:b], dist[a:b], weight[a:b], phase_g[a:b], through[a:b],
+                                emitted[a:b], f, u, record,
+                                *walk.scratch(len(self.media.extinction)),
+                                np.zeros(3), np.zeros(3), np.zeros(3))
+            self._count("eye_rays", b - a, clock.perf_counter() - t0)
+
+        map_ranges(run, n)
+        return through, emitted, dist, weight, phase_g

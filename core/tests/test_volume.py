@@ -1,0 +1,168 @@
+"""Participating media: volume gather points, transmittance on eye and
+shadow rays, boundaries of closed meshes, against quadrature of the
+single-scattering integral, exact transmittance, and the exact sum over
+the same gather and light points."""
+import numpy as np
+import pytest
+
+import mdlc_core as m
+from mdlc_core.passes import LIGHT_PASSES, light_pass_images
+from mdlc_core.renderer.prepared import PreparedScene
+from mdlc_core.volume.media import phase_ratio
+from checks import assert_within_bound, luminance, relative_errors, render_pair
+from scenes import box, corner_scene, floor_scene, look_at, many_lights_scene, translate
+
+LIGHT = np.array([0.0, 4.0, 1.0])  # 1 m above the camera ray, 4 m along it
+POWER = 100.0
+
+
+def ray_scene(fog: m.Medium, where="world"):
+    """A tiny orthographic camera at the origin looking along +y, a point
+    light at LIGHT and no surfaces; the medium fills all space ("world"),
+    a closed box around camera and light ("box") or a slab y in [2, 6]
+    ("slab")."""
+    cam = m.Camera(matrix=look_at((0, 0, 0), (0, 1, 0)), width=4, height=4, kind="ORTHO",
+                   ortho_scale=0.004, clip_start=1e-4, clip_end=1000.0)
+    sc = m.Scene(camera=cam, media=[fog])
+    sc.lights.append(m.Light("p", "POINT", np.ones(3), POWER, translate(*LIGHT)))
+    if where == "world":
+        sc.world_medium = 0
+    else:
+        lo, hi = ((-50, -1, -50), (50, 50, 50)) if where == "box" else ((-50, 2, -50), (50, 6, 50))
+        sc.meshes.append(box(lo, hi, "fog"))
+        sc.materials.append(m.Material("fog", volume=0, surface=False))
+        sc.instances.append(m.Instance(0, np.eye(4), np.array([0])))
+    return sc
+
+
+def single_scattering(fog: m.Medium, t0=0.0, t1=200.0, n=400001):
+    """The radiance (grey) the camera ray gathers from the point light,
+    by the trapezoid rule over t in [t0, t1] where the medium is, for a
+    medium holding the light and the ray over [t0, t1] (camera outside it
+    before t0)."""
+    sigma_s = float(np.mean(fog.scattering))
+    sigma_t = sigma_s + float(np.mean(fog.absorption))
+    t = np.linspace(t0, t1, n)
+    to_light = LIGHT[None, :] - np.c_[np.zeros(n), t, np.zeros(n)]
+    r = np.linalg.norm(to_light, axis=1)
+    cos = to_light[:, 1] / r  # between the ray's direction (+y) and the light
+    phase = np.array([phase_ratio(c, fog.anisotropy) for c in cos]) / (4 * np.pi)
+    f = sigma_s * phase * (POWER / (4 * np.pi)) / r ** 2 * np.exp(-sigma_t * (t - t0 + r))
+    return float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(t)))
+
+
+def fog(g=0.0, s=0.2, a=0.05):
+    return m.Medium("fog", scattering=np.full(3, s), absorption=np.full(3, a), anisotropy=g)
+
+
+def centre_value(out):
+    return float(out.combined[1:3, 1:3, :3].mean())
+
+
+@pytest.mark.parametrize("g", [0.0, 0.6, -0.4])
+def test_single_scattering_matches_quadrature(g):
+    """World fog lit by a point light: the volume gather points' sum is the
+    single-scattering integral (HG phase, transmittance to the eye and to
+    the light) within 2%; a forward-scattering medium looking past the
+    light is brighter than an isotropic one."""
+    medium = fog(g)
+    out = m.render(ray_scene(medium), m.RenderSettings(method="EXACT", eye_samples=64,
+                                                       volume_samples=16))
+    expected = single_scattering(medium)
+    assert abs(centre_value(out) / expected - 1) < 0.02, (centre_value(out), expected)
+    assert np.isfinite(out.combined).all() and not out.stats.nonfinite
+
+
+def test_media_in_closed_meshes():
+    """A closed box of fog around camera and light renders as the same fog
+    filling the world (the walk finds the camera and shadow rays inside
+    it); a slab the camera looks into matches quadrature over the slab."""
+    medium = fog(0.3)
+    settings = m.RenderSettings(method="EXACT", eye_samples=64, volume_samples=16)
+    world = centre_value(m.render(ray_scene(medium, "world"), settings))
+    boxed = centre_value(m.render(ray_scene(medium, "box"), settings))
+    assert abs(boxed / world - 1) < 1e-3, (boxed, world)
+    slab = centre_value(m.render(ray_scene(medium, "slab"), settings))
+    expected = single_scattering(medium, 2.0, 6.0)
+    assert abs(slab / expected - 1) < 0.02, (slab, expected)
+
+
+def test_absorbing_slab_attenuates_eye_and_shadow_rays():
+    """A floor under the sun seen through an absorbing slab 1 m thick: both
+    the eye ray and the shadow ray cross it, so each channel is the bare
+    floor's times exp(-2 sigma_a); no volume points (nothing scatters)."""
+    def scene(slab):
+        sc = floor_scene(width=8, height=8)
+        sc.lights.append(m.Light("sun", "SUN", np.ones(3), 3.0, np.eye(4)))
+        if slab:
+            sc.media.append(m.Medium("ink", absorption=np.array([0.5, 1.0, 2.0])))
+            sc.materials.append(m.Material("ink", volume=0, surface=False))
+            sc.meshes.append(box((-30, -30, 2), (30, 30, 3), "slab"))
+            sc.instances.append(m.Instance(1, np.eye(4), np.array([1])))
+        return sc
+    settings = m.RenderSettings(method="EXACT", eye_samples=4)
+    bare, inked = (m.render(scene(s), settings) for s in (False, True))
+    ratio = inked.combined[..., :3].astype(np.float64) / bare.combined[..., :3]
+    assert np.allclose(ratio, np.exp(-2 * np.array([0.5, 1.0, 2.0])), rtol=1e-4)
+    assert inked.stats.gather_points == bare.stats.gather_points
+
+
+def fog_corner(g=0.0, lights=0):
+    """The corner scene in a box of fog (its spot light draws a shaft),
+    with `lights` more point lights scattered in the fog."""
+    sc = corner_scene()
+    sc.media.append(fog(g, 0.25, 0.05))
+    sc.materials.append(m.Material("fog", volume=0, surface=False))
+    sc.meshes.append(box((-2.9, -2.9, 0.001), (2.9, 0.99, 2.9), "fogbox"))
+    sc.instances.append(m.Instance(len(sc.meshes) - 1, np.eye(4),
+                                   np.array([len(sc.materials) - 1])))
+    rng = np.random.default_rng(3)
+    pos = np.c_[rng.uniform(-2.5, 2.5, (lights, 2)), rng.uniform(0.3, 2.5, lights)]
+    for i in range(lights):
+        sc.lights.append(m.Light(f"p{i}", "POINT", rng.uniform(0.3, 1, 3), 300.0 / lights,
+                                 translate(*pos[i])))
+    return sc
+
+
+@pytest.mark.parametrize("g, lights", [(0.0, 0), (0.6, 0), (0.0, 600)])
+def test_mdlc_in_fog_against_exact(g, lights):
+    """The acceptance criterion in fog (a spot light's shaft; an anisotropic
+    medium, g = 0.6; a volume lit by 600 lights): 99% of pixels within 2 x
+    error_ratio of the exact sum over the same gather and light points, and
+    every pixel within its error bound."""
+    cut, exact = render_pair(fog_corner(g, lights), "MDLC", 8)
+    err = relative_errors(cut, exact)
+    assert len(err) > 0.9 * 24 * 18
+    assert np.quantile(err, 0.99) <= 2 * 0.02, np.quantile(err, 0.99)
+    assert_within_bound(cut, exact)
+    assert cut.stats.gather_points > 3 * 8 * 24 * 18  # volume points: K = 4 per eye segment
+
+
+def test_scene_without_media_pays_nothing():
+    """No medium: no media tracer, no volume points, no walks."""
+    sc = many_lights_scene(50, 8, 6)
+    p = PreparedScene(sc, m.RenderSettings())
+    assert p.media is None
+    out = m.render(sc, m.RenderSettings(eye_samples=4))
+    assert out.gather_points.max() <= 4
+    # A medium nothing holds (no world medium, no material uses it) is none either.
+    sc.media.append(fog())
+    assert PreparedScene(sc, m.RenderSettings()).media is None
+
+
+def test_volume_light_passes():
+    """Light the fog scatters to the eye is Volume Direct (Volume Indirect
+    without VPLs is 0); the passes and Emission add up to Combined, and
+    the surfaces' passes keep their light."""
+    out = m.render(fog_corner(), m.RenderSettings(method="EXACT", eye_samples=4,
+                                                  light_passes=True))
+    slot = {name: k for k, name in enumerate(LIGHT_PASSES)}
+    total = out.light_passes.sum(axis=2) + out.emission + out.environment
+    rgb = out.combined[..., :3]
+    assert np.abs(total - rgb).max() <= 1e-3 * rgb.mean()
+    volume = out.light_passes[..., slot["volume_direct"], :].mean()
+    assert volume > 0.1 * rgb.mean()
+    assert out.light_passes[..., slot["volume_indirect"], :].max() == 0.0
+    assert out.light_passes[..., slot["diffuse_direct"], :].mean() > 0.1 * rgb.mean()
+    images = light_pass_images(out)
+    assert np.array_equal(images["volume_direct"], out.light_passes[..., slot["volume_direct"], :])
