@@ -38,6 +38,11 @@ class MDLCSceneSettings(bpy.types.PropertyGroup):
         name="Eye Samples", default=16, min=1, soft_max=1024,
         description="Eye rays per pixel, spread over the pixel filter; each first hit is a "
                     "gather point. With MDLC the cost grows far slower than the samples")
+    volume_samples: IntProperty(
+        name="Volume Samples", default=8, min=1, soft_max=64,
+        description="Distances sampled along each eye ray through a volume; each is a "
+                    "gather point lit like a surface. A pixel's eye samples share them out, "
+                    "so a pixel gets eye samples x volume samples points in the volume")
     area_light_samples: IntProperty(
         name="Area Light Points", default=64, min=1, soft_max=1024,
         description="Light points the brightest area light is split into; dimmer ones "

@@ -125,6 +125,7 @@ class MDLC_PT_sampling(_MDLCPanel, bpy.types.Panel):
         layout.use_property_split = True
         layout.prop(s, "method")
         layout.prop(s, "eye_samples")
+        layout.prop(s, "volume_samples")
         row = layout.row()
         row.active = context.scene.render.use_motion_blur
         row.prop(s, "motion_instants")

@@ -112,11 +112,11 @@ def shaft_scene(world_fog: bool, anisotropy=0.0):
 @pytest.mark.parametrize("world_fog, anisotropy", [(False, 0.0), (True, 0.0), (False, 0.6)])
 def test_light_shaft_in_fog_matches_cycles(world_fog, anisotropy):
     """A spot light's shaft in fog against Cycles at 1024 samples: mean
-    relative error away from edges within 8%, energy within 3%; the Volume
+    relative error away from edges within 5%, energy within 2%; the Volume
     Direct pass holds the fog's light."""
     scene = shaft_scene(world_fog, anisotropy)
     bpy.context.view_layer.cycles.use_pass_volume_direct = True
-    ours = harness.render_mdlc(scene, eye_samples=64)
+    ours = harness.render_mdlc(scene, eye_samples=64, volume_samples=16)
     ref = harness.render_cycles(scene, 1024)
     a, b = ours["Combined"], ref["Combined"]
     err = harness.relative_error(a, b, edge_contrast=4.0)
@@ -126,6 +126,6 @@ def test_light_shaft_in_fog_matches_cycles(world_fog, anisotropy):
     ref_share = ref[vol].sum() / b[..., :3].sum()
     print(f"\nfog world={world_fog} g={anisotropy}: error {100 * err:.2f}%, energy {ratio:.4f}, "
           f"volume share {share:.3f} (Cycles {ref_share:.3f})")
-    assert err < 0.08
-    assert abs(ratio - 1) < 0.03
+    assert err < 0.05
+    assert abs(ratio - 1) < 0.02
     assert abs(share / ref_share - 1) < 0.05

@@ -86,4 +86,4 @@ class RenderSettings:
     max_band_gathers: int = 1 << 17
     seed: int = 0
     light_passes: bool = False
-    volume_samples: int = 4
+    volume_samples: int = 8

@@ -135,7 +135,7 @@ def test_mdlc_in_fog_against_exact(g, lights):
     assert len(err) > 0.9 * 24 * 18
     assert np.quantile(err, 0.99) <= 2 * 0.02, np.quantile(err, 0.99)
     assert_within_bound(cut, exact)
-    assert cut.stats.gather_points > 3 * 8 * 24 * 18  # volume points: K = 4 per eye segment
+    assert cut.stats.gather_points > 3 * 8 * 24 * 18  # volume points: K = 8 per eye segment
 
 
 def test_scene_without_media_pays_nothing():
@@ -166,3 +166,117 @@ def test_volume_light_passes():
     assert out.light_passes[..., slot["diffuse_direct"], :].mean() > 0.1 * rgb.mean()
     images = light_pass_images(out)
     assert np.array_equal(images["volume_direct"], out.light_passes[..., slot["volume_direct"], :])
+
+
+def dense_or_thin(density, width=12, height=9):
+    """The corner scene with a fog box of the given density around the
+    pillar (camera outside it, the spot light inside it)."""
+    sc = corner_scene()
+    sc.camera.width, sc.camera.height = width, height
+    sc.media.append(fog(0.0, density, 0.1 * density))
+    sc.materials.append(m.Material("fog", volume=0, surface=False))
+    sc.meshes.append(box((-2.0, -1.0, 0.001), (1.5, 0.99, 2.9), "fogbox"))
+    sc.instances.append(m.Instance(len(sc.meshes) - 1, np.eye(4),
+                                   np.array([len(sc.materials) - 1])))
+    return sc
+
+
+def test_media_at_the_extremes_stay_finite():
+    """A near-opaque medium (sigma_t 2.2e4 / m) hides what is behind it and
+    is lit only at its skin; a very thin one (1e-7 / m) renders as no
+    medium; non-finite coefficients count as none. Every pass finite."""
+    settings = m.RenderSettings(method="EXACT", eye_samples=4)
+    bare = m.render(corner_scene_small(), settings)
+    thin = m.render(dense_or_thin(1e-7), settings)
+    assert np.allclose(thin.combined, bare.combined, rtol=1e-4, atol=1e-6)
+    dense = m.render(dense_or_thin(2e4), settings)
+    for out in (thin, dense):
+        assert np.isfinite(out.combined).all() and not out.stats.nonfinite
+    # Behind the dense fog (the wall at the box's back) nothing gets through.
+    assert luminance(dense).mean() < luminance(bare).mean()
+    broken = dense_or_thin(1.0)
+    broken.media[0].scattering = np.array([np.nan, np.inf, -1.0])
+    out = m.render(broken, settings)
+    assert np.isfinite(out.combined).all() and not out.stats.nonfinite
+
+
+def corner_scene_small():
+    sc = corner_scene()
+    sc.camera.width, sc.camera.height = 12, 9
+    return sc
+
+
+def test_open_volume_mesh_renders_sane():
+    """A medium bounded by an open mesh (a box without its top) renders
+    finite and between no medium and the closed box (the walk never counts
+    a medium below zero copies)."""
+    settings = m.RenderSettings(method="EXACT", eye_samples=4)
+    closed = dense_or_thin(0.5)
+    opened = dense_or_thin(0.5)
+    mesh = opened.meshes[-1]
+    top = mesh.positions[mesh.triangles].mean(axis=1)[:, 2] > 2.8
+    opened.meshes[-1] = m.Mesh("open", mesh.positions, mesh.triangles[~top],
+                               mesh.corner_normals[~top], mesh.material_slots[~top])
+    from mdlc_core.volume.media import is_closed
+    assert is_closed(closed.meshes[-1]) and not is_closed(opened.meshes[-1])
+    out = m.render(opened, settings)
+    assert np.isfinite(out.combined).all() and not out.stats.nonfinite
+    assert out.combined[..., :3].mean() > 0
+
+
+def test_light_paths_scatter_in_media():
+    """Light paths in fog leave volume VPLs: in an unbounded medium every
+    path scatters, and the first scatterings carry the light's flux times
+    the scattering albedo sigma_s / sigma_t (per channel), then the next
+    ones that again; with surfaces, paths reach them attenuated and leave
+    surface VPLs too. MDLC against the exact sum with them: 99% within 2
+    x error_ratio."""
+    from mdlc_core.lights.points import OMNI, ORIENTED, VPL_SOURCE
+    from mdlc_core.settings import VPLSettings
+    medium = m.Medium("fog", scattering=np.array([0.4, 0.3, 0.2]),
+                      absorption=np.array([0.1, 0.2, 0.3]))
+    sc = ray_scene(medium)
+    sc.meshes.append(box((900, 900, 900), (901, 901, 901), "far"))  # VPLs need a scene box
+    sc.materials.append(m.Material("grey"))
+    sc.instances.append(m.Instance(0, np.eye(4), np.array([0])))
+    paths = 4000
+    settings = m.RenderSettings(indirect=VPLSettings(paths=paths, bounces=2, clamp=0.0))
+    lights = PreparedScene(sc, settings).lights
+    vpl = (lights.source == VPL_SOURCE) & (lights.kind == OMNI)
+    assert vpl.sum() > 1.5 * paths
+    first = np.nonzero(vpl)[0][:paths]
+    flux = lights.intensity[first].sum(axis=0) * 4 * np.pi
+    albedo = medium.scattering / (medium.scattering + medium.absorption)
+    emitted = POWER  # the point light's flux, W (white)
+    assert np.allclose(flux, emitted * albedo, rtol=1e-6), (flux, emitted * albedo)
+    scene = fog_corner()
+    settings = dict(indirect=VPLSettings(paths=600, bounces=3))
+    cut, exact = render_pair(scene, "MDLC", 4, **settings)
+    counted = PreparedScene(scene, m.RenderSettings(**settings)).lights
+    kinds = counted.kind[counted.source == VPL_SOURCE]
+    assert (kinds == OMNI).sum() > 100 and (kinds == ORIENTED).sum() > 100
+    err = relative_errors(cut, exact)
+    assert np.quantile(err, 0.99) <= 2 * 0.02, np.quantile(err, 0.99)
+    assert_within_bound(cut, exact)
+
+
+def test_segment_fates_are_unbiased():
+    """Over light-path segments of length 3 m in a medium: the expected
+    scattered flux factor is the integral of T sigma_s, sigma_s / sigma_t
+    (1 - e^(-sigma_t L)), and the expected factor of reaching the end is
+    e^(-sigma_t L), per channel (20,000 segments: within 2%)."""
+    from mdlc_core.sampling import rng
+    from mdlc_core.volume.paths import segment_fates
+    medium = m.Medium("fog", scattering=np.array([0.4, 0.3, 0.2]),
+                      absorption=np.array([0.1, 0.2, 0.3]))
+    p = PreparedScene(ray_scene(medium), m.RenderSettings())
+    n, length = 20000, 3.0
+    direction = np.tile([0.0, 1.0, 0.0], (n, 1))
+    fate = segment_fates(p.media, np.zeros((n, 3)), direction, np.full(n, length), None, rng(1))
+    sigma_t = medium.scattering + medium.absorption
+    scattered = (fate.scatter[:, None] * fate.scatter_factor).mean(axis=0)
+    reached = (~fate.scatter[:, None] * fate.surface_factor).mean(axis=0)
+    assert np.allclose(scattered, medium.scattering / sigma_t * -np.expm1(-sigma_t * length),
+                       rtol=0.02)
+    assert np.allclose(reached, np.exp(-sigma_t * length), rtol=0.02)
+    assert np.all(fate.position[fate.scatter, 1] <= length)

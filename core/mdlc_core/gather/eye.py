@@ -150,6 +150,13 @@ def _pixel_permutations(px: np.ndarray, py: np.ndarray, spp: int, salt: int) -> 
     return np.argsort(h, axis=1, kind="stable")
 
 
+def sample_strata(px: np.ndarray, py: np.ndarray, spp: int, seed: int) -> np.ndarray:
+    """(n spp,) a stratum in [0, spp) per sample of pixel_sample_positions,
+    a random permutation per pixel: for a dimension sampled jointly over
+    the pixel's samples (the distances along their rays, volume/gather.py)."""
+    return _pixel_permutations(px, py, spp, seed + 43).reshape(-1)
+
+
 def time_samples(px: np.ndarray, py: np.ndarray, spp: int, instants: int,
                  seed: int) -> np.ndarray:
     """Time instants (n spp,) in [0, instants) for the samples of

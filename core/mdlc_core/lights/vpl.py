@@ -9,6 +9,8 @@ Phi rho cos / pi). Paths continue in cosine-weighted directions up to
 `bounces` hits, with Russian roulette on the albedo after the first.
 Gather points shade VPLs like any light, so VPLs at hit k carry light that
 has bounced k times off diffuse surfaces: Cycles' diffuse bounces = k.
+In media, segments may scatter instead and leave volume VPLs (OMNI), each
+scattering counting as a bounce (volume/paths.py).
 
 Emission per light kind: OMNI points uniformly over the sphere, or over a
 spot's cone (weighted by the spot mask), ORIENTED points cosine-weighted about their normal
@@ -34,6 +36,7 @@ from ..settings import VPLSettings
 from ..trace.geometry import Geometry
 from ..trace.surface import surface_hits
 from ..trace.tracer import Tracer, offset_origins, surface_steps
+from ..volume.paths import phase_directions, segment_fates
 from .points import DIRECTIONAL, NO_SPOT, OMNI, ORIENTED, VPL_SOURCE, LightPoints, make_points
 
 
@@ -110,9 +113,47 @@ def emit_rays(lights: LightPoints, count: int, centre: np.ndarray, radius: float
     return origin, direction, flux, li
 
 
+def _scattered(fate, sc, origin, direction, flux, group, time, still, tracer, time_instants,
+               clamp2, out, gen, more: bool):
+    """The volume VPLs of the path segments sc that scatter (appended to
+    out) and, when `more` bounces follow, the paths that continue from
+    them (origin, direction, flux, group, time, still; Russian roulette on
+    the scattered share), else None."""
+    flux_s = flux[sc] * fate.scatter_factor[sc]
+    position = fate.position[sc]
+    t_still = None
+    if time is not None:
+        t_still = still[sc].copy()
+        seg = np.nonzero(t_still)[0]
+        reach = np.linalg.norm(position[seg] - origin[sc][seg], axis=1)
+        t_still[seg] = ~tracer.light_blocked_by_moving(origin[sc][seg], direction[sc][seg], reach)
+    intensity = flux_s / (4.0 * np.pi)
+    keep = intensity @ LUMINANCE > 0
+    at = -1
+    if time is not None:
+        at = np.where(t_still, -1, time[sc])[keep]
+        intensity[t_still] /= time_instants
+    out.append(make_points(OMNI, position[keep], np.zeros((int(keep.sum()), 3)),
+                           intensity[keep], VPL_SOURCE, min_distance2=clamp2, time=at,
+                           group=group[sc][keep]))
+    if not more:
+        return None
+    survive = np.clip(fate.scatter_factor[sc].max(axis=1), 0.0, 1.0)
+    alive = (gen.random(len(sc)) < survive) & (survive > 0)
+    new_dir = phase_directions(direction[sc][alive], fate.anisotropy[sc][alive],
+                               gen.random((int(alive.sum()), 2)))
+    moved = (position[alive], new_dir, flux_s[alive] / survive[alive, None], group[sc][alive])
+    if time is None:
+        return moved + (None, None)
+    return moved + (time[sc][alive], t_still[alive])
+
+
 def trace_vpls(lights: LightPoints, geometry: Geometry, materials: MaterialTable,
-               tracer: Tracer, settings: VPLSettings, time_instants: int = 1) -> LightPoints:
+               tracer: Tracer, settings: VPLSettings, time_instants: int = 1,
+               media=None) -> LightPoints:
     """VPLs for the scene's light points (none when paths or bounces is 0).
+    With media (volume.tracing.MediaTracer), path segments scatter in them
+    and leave volume VPLs (volume/paths.py).
 
     When geometry or lights move, each path is traced at one time instant
     (a moving light point's own, else one of the T in turn, its flux times
@@ -145,7 +186,17 @@ def trace_vpls(lights: LightPoints, geometry: Geometry, materials: MaterialTable
         tri, t, u, v = tracer.intersect_light(origin, direction, np.full(len(origin), np.inf),
                                               time)
         hit = tri >= 0
-        if not hit.any():
+        moving = None  # the scattered paths that continue: (origin, direction, flux, group, time, still)
+        if media is not None:
+            fate = segment_fates(media, origin, direction, np.where(hit, t, np.inf), time, gen)
+            hit &= ~fate.scatter
+            flux = flux * np.where(hit[:, None], fate.surface_factor, 1.0)
+            sc = np.nonzero(fate.scatter)[0]
+            if len(sc):
+                moving = _scattered(fate, sc, origin, direction, flux, group, time, still,
+                                    tracer, time_instants, clamp2, out, gen,
+                                    bounce + 1 < settings.bounces)
+        if not hit.any() and moving is None:
             break
         origin, direction, flux, group = origin[hit], direction[hit], flux[hit], group[hit]
         if time is not None:
@@ -172,14 +223,19 @@ def trace_vpls(lights: LightPoints, geometry: Geometry, materials: MaterialTable
         survive = np.clip(albedo.max(axis=1), 0.0, 1.0)
         alive = gen.random(len(survive)) < survive
         alive &= survive > 0
-        if not alive.any():
-            break
         n = sh.normal[alive]
         direction = to_frames(cosine_hemisphere(gen.random((int(alive.sum()), 2))), n)
         origin = offset_origins(sh.position[alive], sh.geometric_normal[alive], direction,
                                 steps[alive])
-        flux = flux[alive] * albedo[alive] / survive[alive, None]
+        flux = flux[alive] * albedo[alive] / np.maximum(survive[alive, None], 1e-300)
         group = group[alive]
         if time is not None:
             time, still = time[alive], still[alive]
+        if moving is not None:
+            origin, direction, flux, group = (np.concatenate([a, b]) for a, b in zip(
+                (origin, direction, flux, group), moving[:4]))
+            if time is not None:
+                time, still = np.concatenate([time, moving[4]]), np.concatenate([still, moving[5]])
+        if len(origin) == 0:
+            break
     return LightPoints.concatenate(out)

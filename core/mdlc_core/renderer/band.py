@@ -15,7 +15,8 @@ import numpy as np
 
 from ..cuts.exact import shade_exact
 from ..cuts.refine import CutResult, shade_cuts, shade_lightcuts
-from ..gather.eye import lens_samples, pixel_sample_positions, time_samples, trace_eye_samples
+from ..gather.eye import (lens_samples, pixel_sample_positions, sample_strata, time_samples,
+                          trace_eye_samples)
 from ..gather.points import ShadingPoints, shading_points
 from ..gather.tree import build_gather_trees
 from ..lights.visible import emitted_radiance
@@ -223,7 +224,8 @@ def shade_band(p: PreparedScene, px: np.ndarray, py: np.ndarray) -> BandResult:
     if p.media is not None:  # attenuates s.throughput by the media
         key = (py.astype(np.int64) * p.scene.camera.width + px)[slot] * spp + sample + seed
         volume, vol_sample, media_emitted = volume_points(
-            p.media, s, segments, max(1, p.settings.volume_samples), key, rep_set)
+            p.media, s, segments, max(1, p.settings.volume_samples), key,
+            sample_strata(px, py, spp, seed), spp, rep_set)
     t1 = time.perf_counter()
     lit = s.hit & ~s.holdout & (s.weight > 0) & (s.throughput.max(axis=1) > 0)
     points = shading_points(s, lit, rep_set[lit])

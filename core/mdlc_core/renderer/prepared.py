@@ -131,7 +131,7 @@ class PreparedScene:
                                   sampling.seed),
             world])
         vpls = trace_vpls(self.lights, self.geometry, self.materials, self.tracer,
-                          settings.indirect, scene.time_instants)
+                          settings.indirect, scene.time_instants, self.media)
         self.lights = LightPoints.concatenate([self.lights, vpls])
         self.stats.vpls = len(vpls)
         self.stats.light_points = len(self.lights)

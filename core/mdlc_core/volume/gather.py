@@ -3,7 +3,12 @@ through media (Multidimensional Lightcuts 2006, section 3: a gather point
 per sampled distance, its "BRDF" the phase function).
 
 Each segment gets K distance samples stratified over the probability of
-meeting the medium, drawn in proportion to sigma_t e^(-tau) (walk.py);
+meeting the medium, drawn in proportion to sigma_t e^(-tau) (walk.py),
+and the strata are shared out among a pixel's eye samples (each takes
+every K-th of spp x K finer strata, by its own stratum in [0, spp)), so
+that a pixel's rays, which cross about the same medium, sample it as one
+stratified set of spp x K distances (a thin light shaft is then met by
+about as many of them as its share of the ray's scattering probability);
 a sample's strength S_j x throughput x T(t) sigma_s(t) / (pdf(t) K), over
 4 pi for the phase function's ratio to isotropic (cuts/pair_terms.py),
 makes the sum over the points an unbiased estimate of the light the
@@ -23,11 +28,12 @@ from .tracing import MediaTracer
 
 
 def volume_points(media: MediaTracer, s: EyeSamples, segments: list, per_ray: int,
-                  key: np.ndarray, rep_set: np.ndarray):
+                  key: np.ndarray, stratum: np.ndarray, spp: int, rep_set: np.ndarray):
     """The volume gather points of eye samples s along their `segments`
     (trace_eye_samples), per_ray distance samples per segment; key (N,)
-    the samples' hash keys (eye.hashed_uniforms), rep_set (N,) their
-    representative sets. Multiplies s.throughput by the segments'
+    the samples' hash keys (eye.hashed_uniforms), stratum (N,) each
+    sample's stratum among its pixel's spp samples (eye.sample_strata),
+    rep_set (N,) their representative sets. Multiplies s.throughput by the segments'
     transmittance in place. Returns (ShadingPoints, sample (P,) the eye
     sample of each point, emitted (N, 3) the media's emission the samples
     see, already weighted by their throughput, not by S_j)."""
@@ -39,7 +45,8 @@ def volume_points(media: MediaTracer, s: EyeSamples, segments: list, per_ray: in
         if len(rows) == 0:
             continue
         jitter = hashed_uniforms(key[rows], per_ray, 7919 * (index + 1))
-        u = (np.arange(per_ray)[None, :] + jitter) / per_ray
+        fine = (stratum[rows, None] + jitter) / spp  # within each of the K strata
+        u = (np.arange(per_ray)[None, :] + fine) / per_ray
         through, emit, dist, weight, phase_g = media.eye_segments(o, d, end, s.time[rows], u)
         factor = before * along[rows]
         emitted[rows] += factor * emit

@@ -53,24 +53,33 @@ class MediaTable:
         return self.extinction[self.world] if self.world >= 0 else np.zeros(3)
 
 
+MAX_COEFFICIENT = 1e6  # 1/m: denser media are opaque at any scale a scene has
+
+
+def _coefficient(value) -> np.ndarray:
+    """An RGB coefficient as the kernels take it: NaN and negative values 0,
+    at most MAX_COEFFICIENT."""
+    v = np.nan_to_num(np.asarray(value, np.float64), nan=0.0, posinf=MAX_COEFFICIENT)
+    return np.clip(v, 0.0, MAX_COEFFICIENT)
+
+
 def media_table(scene: Scene, geometry: Geometry) -> MediaTable | None:
     """The scene's media, None when it has none that any ray meets (no
     world medium, no material with a volume on a triangle)."""
     if not scene.media:
         return None
-    volume = np.array([m.volume for m in scene.materials] + [-1], np.int32)
+    volume = np.array([m.volume if 0 <= m.volume < len(scene.media) else -1
+                       for m in scene.materials] + [-1], np.int32)
     mat = np.where(geometry.tri_material < 0, len(volume) - 1, geometry.tri_material)
     row_medium = volume[mat] if len(mat) else np.zeros(0, np.int32)
     world = scene.world_medium if 0 <= scene.world_medium < len(scene.media) else -1
     if world < 0 and not (row_medium >= 0).any():
         return None
-    scattering = np.array([np.maximum(np.asarray(m.scattering, np.float64), 0.0)
-                           for m in scene.media]).reshape(-1, 3)
-    absorption = np.array([np.maximum(np.asarray(m.absorption, np.float64), 0.0)
-                           for m in scene.media]).reshape(-1, 3)
-    emission = np.array([np.maximum(np.asarray(m.emission, np.float64), 0.0)
-                         for m in scene.media]).reshape(-1, 3)
-    g = np.clip([m.anisotropy for m in scene.media], -MAX_ANISOTROPY, MAX_ANISOTROPY)
+    scattering = np.array([_coefficient(m.scattering) for m in scene.media]).reshape(-1, 3)
+    absorption = np.array([_coefficient(m.absorption) for m in scene.media]).reshape(-1, 3)
+    emission = np.array([_coefficient(m.emission) for m in scene.media]).reshape(-1, 3)
+    g = np.clip(np.nan_to_num([m.anisotropy for m in scene.media]), -MAX_ANISOTROPY,
+                MAX_ANISOTROPY)
     return MediaTable(np.ascontiguousarray(scattering + absorption), scattering, emission,
                       np.asarray(g, np.float64), int(world),
                       np.ascontiguousarray(row_medium, np.int32))
