@@ -120,6 +120,17 @@ class Material:
 
 
 @dataclass
+class DensityGrid:
+    """Voxel densities of a heterogeneous medium (an OpenVDB grid): values
+    (nx, ny, nz) float32, index order x, y, z; world_to_index (4, 4) maps
+    world metres to voxel index coordinates, voxel (i, j, k) centred at
+    integer coordinates (i, j, k) and filling +-0.5 around them (OpenVDB's
+    convention, the grid's first active voxel at 0). Density 0 outside."""
+    values: np.ndarray
+    world_to_index: np.ndarray
+
+
+@dataclass
 class Medium:
     """A homogeneous participating medium (Cycles' Principled Volume,
     Volume Scatter, Volume Absorption), filling the inside of closed meshes
@@ -128,12 +139,16 @@ class Medium:
     scattering, absorption: RGB coefficients sigma_s, sigma_a (1/m);
     anisotropy: Henyey-Greenstein g in (-1, 1) (0 isotropic, > 0 forward);
     emission: RGB radiance emitted per metre of path, W/(m^3 sr) (Cycles:
-    Emission Strength x Emission Color)."""
+    Emission Strength x Emission Color); density: a DensityGrid the
+    coefficients (and emission) are multiplied by, None for a homogeneous
+    medium (its meshes should then enclose the grid's voxels:
+    volume.media.grid_box)."""
     name: str
     scattering: np.ndarray = field(default_factory=lambda: np.zeros(3))
     absorption: np.ndarray = field(default_factory=lambda: np.zeros(3))
     anisotropy: float = 0.0
     emission: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    density: DensityGrid | None = None
 
 
 @dataclass

@@ -280,3 +280,106 @@ def test_segment_fates_are_unbiased():
                        rtol=0.02)
     assert np.allclose(reached, np.exp(-sigma_t * length), rtol=0.02)
     assert np.all(fate.position[fate.scatter, 1] <= length)
+
+
+def grid_over(lo, hi, values):
+    """A DensityGrid of `values` (nx, ny, nz) whose voxels fill the box lo..hi."""
+    values = np.asarray(values, np.float32)
+    lo, hi = np.asarray(lo, np.float64), np.asarray(hi, np.float64)
+    size = (hi - lo) / values.shape  # voxel edge per axis
+    to_index = np.eye(4)
+    to_index[:3, :3] = np.diag(1.0 / size)
+    to_index[:3, 3] = -lo / size - 0.5  # voxel 0's centre at lo + size / 2
+    return m.DensityGrid(values, to_index)
+
+
+def add_grid_medium(sc, medium, grid):
+    """medium with density `grid` in sc, bounded by the grid's box."""
+    from mdlc_core.volume.media import grid_box
+    medium.density = grid
+    sc.media.append(medium)
+    sc.materials.append(m.Material(medium.name, volume=len(sc.media) - 1, surface=False))
+    sc.meshes.append(grid_box(grid, medium.name))
+    sc.instances.append(m.Instance(len(sc.meshes) - 1, np.eye(4),
+                                   np.array([len(sc.materials) - 1])))
+
+
+def test_uniform_grid_renders_as_its_homogeneous_medium():
+    """A grid of density 1 everywhere, walked voxel by voxel, renders as the
+    homogeneous medium filling the same box (the slab of ray_scene)."""
+    medium = fog(0.3)
+    settings = m.RenderSettings(method="EXACT", eye_samples=16, volume_samples=8)
+    slab = centre_value(m.render(ray_scene(medium, "slab"), settings))
+    sc = ray_scene(medium, "world")
+    sc.media, sc.world_medium = [], -1
+    add_grid_medium(sc, fog(0.3), grid_over((-50, 2, -50), (50, 6, 50), np.ones((5, 16, 5))))
+    gridded = centre_value(m.render(sc, settings))
+    assert abs(gridded / slab - 1) < 1e-4, (gridded, slab)
+
+
+def test_grid_transmittance_is_exact():
+    """An absorbing grid slab 1 m thick above a sunlit floor, its density
+    changing from layer to layer (and twice as dense over x < 0): the
+    floor seen through it is the bare floor times exp(-2 sigma_a x the sum
+    of density x layer thickness) in each channel."""
+    sigma_a = np.array([0.5, 1.0, 2.0])
+    layers = np.array([0.2, 1.0, 0.0, 0.5, 0.3])
+    values = np.ones((2, 1, 5)) * layers
+    values[0] *= 2.0  # x < 0
+
+    def scene(grid):
+        sc = floor_scene(width=8, height=8)
+        sc.lights.append(m.Light("sun", "SUN", np.ones(3), 3.0, np.eye(4)))
+        if grid:
+            add_grid_medium(sc, m.Medium("ink", absorption=sigma_a),
+                            grid_over((-30, -30, 2), (30, 30, 3), values))
+        return sc
+    settings = m.RenderSettings(method="EXACT", eye_samples=4)
+    bare, inked = (m.render(scene(s), settings) for s in (False, True))
+    ratio = inked.combined[..., :3].astype(np.float64) / bare.combined[..., :3]
+    thick = layers.sum() / len(layers)
+    right = np.exp(-2 * sigma_a * thick)
+    # x > 0 and x < 0, away from the two columns the pixel filter mixes
+    assert np.allclose(ratio[:, 5:], right, rtol=1e-4)
+    assert np.allclose(ratio[:, :3], np.exp(-2 * sigma_a * 2 * thick), rtol=1e-4)
+
+
+def smoke(n=16, seed=0):
+    """A smoke-like density: a few overlapping Gaussian puffs on an n^3 grid."""
+    rng = np.random.default_rng(seed)
+    x = (np.arange(n) + 0.5) / n
+    X, Y, Z = np.meshgrid(x, x, x, indexing="ij")
+    d = np.zeros((n, n, n))
+    for _ in range(5):
+        c, r = rng.uniform(0.3, 0.7, 3), rng.uniform(0.12, 0.25)
+        d += np.exp(-((X - c[0]) ** 2 + (Y - c[1]) ** 2 + (Z - c[2]) ** 2) / (2 * r * r))
+    return d / d.max()
+
+
+@pytest.mark.parametrize("lights", [0, 400])
+def test_mdlc_in_a_grid_against_exact(lights):
+    """A heterogeneous grid (smoke) in the corner scene lit by its spot and
+    area lights (and 400 point lights): 99% of pixels within 2 x
+    error_ratio of the exact sum, every pixel within its bound."""
+    sc = fog_corner(0.0, lights)
+    sc.media, sc.materials = sc.media[:0], sc.materials[:-1]
+    sc.meshes, sc.instances = sc.meshes[:-1], sc.instances[:-1]
+    add_grid_medium(sc, fog(0.3, 3.0, 0.5), grid_over((-1.5, -1.5, 0.0), (0.5, 0.5, 2.0),
+                                                       smoke()))
+    cut, exact = render_pair(sc, "MDLC", 8)
+    err = relative_errors(cut, exact)
+    assert np.quantile(err, 0.99) <= 2 * 0.02, np.quantile(err, 0.99)
+    assert_within_bound(cut, exact)
+    assert cut.stats.gather_points > 24 * 18 * 8 * 1.5  # the smoke holds volume points
+
+
+def test_pixels_are_grouped_by_gather_tree_size():
+    """Pixels whose gather points differ by more than 4x in number get
+    trees of their own size; pixels without gather points get none (a
+    band of sky beside fog: their cut is empty)."""
+    from mdlc_core.renderer.band import _size_classes
+    slot = np.repeat([0, 2, 3, 4], [64, 1, 300, 70])  # pixel 1 has none
+    classes = _size_classes(slot, 5)
+    assert sorted(np.concatenate(classes).tolist()) == [0, 2, 3, 4]
+    assert sorted(len(c) for c in classes) == [1, 1, 2]
+    assert [len(c) for c in _size_classes(np.repeat([0, 1], [16, 60]), 2)] == [2]

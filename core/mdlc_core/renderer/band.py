@@ -190,16 +190,17 @@ def _mdlc(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.
 
 
 def _size_classes(slot: np.ndarray, n: int) -> list[np.ndarray]:
-    """The band's pixels grouped by their gather trees' padded size (the
-    next power of two of their gather points), so that pixels with many
-    volume points do not widen every pixel's tree: [arange(n)] when one
-    size serves all (within a factor of 4)."""
+    """The band's pixels that have gather points, grouped by their gather
+    trees' padded size (the next power of two of their gather points), so
+    that pixels with many volume points do not widen every pixel's tree:
+    [arange(n)] when one size serves all (within a factor of 4)."""
     counts = np.bincount(slot, minlength=n)
     size = np.ceil(np.log2(np.maximum(counts, 1))).astype(np.int64)
-    lo, hi = int(size.min(initial=0)), int(size.max(initial=0))
+    lit = counts > 0
+    lo, hi = int(size[lit].min(initial=0)), int(size[lit].max(initial=0))
     if hi - lo <= 2:
         return [np.arange(n)]
-    return [np.nonzero(size == c)[0] for c in np.unique(size)]
+    return [np.nonzero(lit & (size == c))[0] for c in np.unique(size[lit])]
 
 
 def shade_band(p: PreparedScene, px: np.ndarray, py: np.ndarray) -> BandResult:

@@ -14,8 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..jit import inline
-from ..scene import Mesh, Scene
+from ..scene import DensityGrid, Mesh, Scene
 from ..trace.geometry import Geometry
+from .walk import MediaArrays
 
 MAX_ANISOTROPY = 0.999  # Cycles clamps |g| below 1 - 1e-3
 
@@ -33,24 +34,37 @@ def phase_ratio(cos_theta, g):
 @dataclass
 class MediaTable:
     """K media as arrays: extinction, scattering, emission (K, 3) (1/m;
-    emission W/(m^3 sr)), anisotropy (K,); world: the medium filling all
-    space (-1: none); row_medium (T,) int32 the medium each geometry row
-    bounds (-1: none)."""
+    emission W/(m^3 sr); per unit density for a grid medium), anisotropy
+    (K,); world: the medium filling all space (-1: none); row_medium (T,)
+    int32 the medium each geometry row bounds (-1: none); grids (K,) the
+    DensityGrid of each medium (None: homogeneous)."""
     extinction: np.ndarray
     scattering: np.ndarray
     emission: np.ndarray
     anisotropy: np.ndarray
     world: int
     row_medium: np.ndarray
+    grids: list
 
-    @property
-    def bounded(self) -> bool:
-        """Whether some medium fills closed meshes (rays walk boundaries)."""
-        return bool((self.row_medium >= 0).any())
-
-    @property
-    def world_extinction(self) -> np.ndarray:
-        return self.extinction[self.world] if self.world >= 0 else np.zeros(3)
+    def kernel_arrays(self) -> MediaArrays:
+        """The table as walk.py reads it: the grids' voxels concatenated."""
+        grids = [(m, g) for m, g in enumerate(self.grids) if g is not None]
+        grid_of = np.full(len(self.grids), -1, np.int64)
+        dims = np.zeros((max(1, len(grids)), 3), np.int64)
+        xform = np.zeros((max(1, len(grids)), 3, 4))
+        offset = np.zeros(max(1, len(grids)), np.int64)
+        chunks, at = [], 0
+        for k, (m, g) in enumerate(grids):
+            grid_of[m] = k
+            values = np.ascontiguousarray(g.values, np.float32)
+            dims[k], xform[k], offset[k] = values.shape, g.world_to_index[:3, :4], at
+            chunks.append(values.reshape(-1))
+            at += values.size
+        values = np.concatenate(chunks) if chunks else np.zeros(1, np.float32)
+        values = np.maximum(np.nan_to_num(values, nan=0.0, posinf=0.0), 0.0)
+        return MediaArrays(self.extinction, self.scattering, np.ascontiguousarray(self.anisotropy),
+                           self.emission, int(self.world), grid_of, offset, dims, xform,
+                           values.astype(np.float32))
 
 
 MAX_COEFFICIENT = 1e6  # 1/m: denser media are opaque at any scale a scene has
@@ -80,9 +94,41 @@ def media_table(scene: Scene, geometry: Geometry) -> MediaTable | None:
     emission = np.array([_coefficient(m.emission) for m in scene.media]).reshape(-1, 3)
     g = np.clip(np.nan_to_num([m.anisotropy for m in scene.media]), -MAX_ANISOTROPY,
                 MAX_ANISOTROPY)
+    grids = [_grid(m.density) for m in scene.media]
     return MediaTable(np.ascontiguousarray(scattering + absorption), scattering, emission,
                       np.asarray(g, np.float64), int(world),
-                      np.ascontiguousarray(row_medium, np.int32))
+                      np.ascontiguousarray(row_medium, np.int32), grids)
+
+
+def _grid(grid: DensityGrid | None) -> DensityGrid | None:
+    """A usable grid or None (no voxels, or a transform that is not finite
+    and invertible)."""
+    if grid is None or np.asarray(grid.values).size == 0:
+        return None
+    m = np.asarray(grid.world_to_index, np.float64)
+    if m.shape != (4, 4) or not np.isfinite(m).all() or abs(np.linalg.det(m[:3, :3])) < 1e-30:
+        return None
+    return DensityGrid(np.asarray(grid.values, np.float32), m)
+
+
+def grid_box(grid: DensityGrid, name: str = "grid") -> Mesh:
+    """A closed box mesh (world space, outward normals) around the grid's
+    voxels, the boundary of its medium."""
+    n = np.asarray(grid.values.shape, np.float64)
+    corners = np.array([[x, y, z] for z in (0, 1) for y in (0, 1) for x in (0, 1)], np.float64)
+    index = -0.5 + corners * n
+    to_world = np.linalg.inv(np.asarray(grid.world_to_index, np.float64))
+    p = (np.c_[index, np.ones(8)] @ to_world.T)[:, :3]
+    quads = [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
+    tris = np.array([t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))], np.int32)
+    if np.linalg.det(to_world[:3, :3]) < 0:
+        tris = tris[:, ::-1].copy()
+    e1, e2 = p[tris[:, 1]] - p[tris[:, 0]], p[tris[:, 2]] - p[tris[:, 0]]
+    normal = np.cross(e1, e2)
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-30)
+    return Mesh(name, p.astype(np.float32), tris,
+                np.repeat(normal[:, None], 3, axis=1).astype(np.float32),
+                np.zeros(len(tris), np.int32))
 
 
 def is_closed(mesh: Mesh) -> bool:

@@ -27,14 +27,12 @@ class MediaTracer:
     def __init__(self, media: MediaTable, tracer: Tracer, geometry: Geometry):
         self.media = media
         self.tracer = tracer
-        self._scenes = tracer.boundary_arrays()
-        self._geometry = (np.ascontiguousarray(geometry.vertices, np.float32),
-                          np.ascontiguousarray(geometry.triangles, np.int64),
-                          np.ascontiguousarray(media.row_medium, np.int32))
-        m = media
-        self._coefficients = (np.ascontiguousarray(m.extinction, np.float64),
-                              np.ascontiguousarray(m.scattering, np.float64),
-                              np.ascontiguousarray(m.anisotropy, np.float64))
+        self._boundaries = walk.Boundaries(
+            embree._INTERSECT, *tracer.boundary_arrays(),
+            np.ascontiguousarray(geometry.vertices, np.float32),
+            np.ascontiguousarray(geometry.triangles, np.int64),
+            np.ascontiguousarray(media.row_medium, np.int32))
+        self._arrays = media.kernel_arrays()
         self.shadow_rays = 0
         self.eye_rays = 0
         self.seconds = 0.0
@@ -59,11 +57,10 @@ class MediaTracer:
 
         def run(a, b):
             t0 = clock.perf_counter()
-            _, f, u, record = embree.scratch()
-            walk.transmittance_loop(embree._INTERSECT, *self._scenes, *self._geometry,
-                                    *self._coefficients, self.media.world, o32[a:b], d32[a:b],
-                                    t[a:b], when[a:b], occ[a:b], out[a:b], f, u, record,
-                                    *walk.scratch(len(self.media.extinction)))
+            record = embree.scratch()
+            walk.transmittance_loop(self._boundaries, self._arrays, o32[a:b], d32[a:b], t[a:b],
+                                    when[a:b], occ[a:b], out[a:b],
+                                    walk.scratch(len(self.media.extinction), record))
             self._count("shadow_rays", b - a, clock.perf_counter() - t0)
 
         map_ranges(run, n)
@@ -87,15 +84,11 @@ class MediaTracer:
 
         def run(a, b):
             t0 = clock.perf_counter()
-            _, f, u, record = embree.scratch()
-            walk.eye_media_loop(embree._INTERSECT, *self._scenes, *self._geometry,
-                                *self._coefficients,
-                                np.ascontiguousarray(self.media.emission, np.float64),
-                                self.media.world, o32[a:b], d32[a:b], t[a:b], when[a:b],
-                                u_k[a:b], dist[a:b], weight[a:b], phase_g[a:b], through[a:b],
-                                emitted[a:b], f, u, record,
-                                *walk.scratch(len(self.media.extinction)),
-                                np.zeros(3), np.zeros(3), np.zeros(3))
+            record = embree.scratch()
+            walk.eye_media_loop(self._boundaries, self._arrays, o32[a:b], d32[a:b], t[a:b],
+                                when[a:b], u_k[a:b], dist[a:b], weight[a:b], phase_g[a:b],
+                                through[a:b], emitted[a:b],
+                                walk.scratch(len(self.media.extinction), record))
             self._count("eye_rays", b - a, clock.perf_counter() - t0)
 
         map_ranges(run, n)
