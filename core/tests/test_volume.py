@@ -378,7 +378,7 @@ def test_pixels_are_grouped_by_gather_tree_size():
     trees of their own size; pixels without gather points get none (a
     band of sky beside fog: their cut is empty)."""
     from mdlc_core.renderer.band import _size_classes
-    slot = np.repeat([0, 2, 3, 4], [64, 1, 300, 70])  # pixel 1 has none
+    slot = np.repeat([0, 2, 3, 4], [64, 1, 300, 60])  # pixel 1 has none
     classes = _size_classes(slot, 5)
     assert sorted(np.concatenate(classes).tolist()) == [0, 2, 3, 4]
     assert sorted(len(c) for c in classes) == [1, 1, 2]
