@@ -197,8 +197,7 @@ def _size_classes(slot: np.ndarray, n: int) -> list[np.ndarray]:
     counts = np.bincount(slot, minlength=n)
     size = np.ceil(np.log2(np.maximum(counts, 1))).astype(np.int64)
     lit = counts > 0
-    lo, hi = int(size[lit].min(initial=0)), int(size[lit].max(initial=0))
-    if hi - lo <= 2:
+    if not lit.any() or int(size[lit].max()) - int(size[lit].min()) <= 2:
         return [np.arange(n)]
     return [np.nonzero(lit & (size == c))[0] for c in np.unique(size[lit])]
 
