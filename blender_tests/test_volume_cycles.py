@@ -129,3 +129,77 @@ def test_light_shaft_in_fog_matches_cycles(world_fog, anisotropy):
     assert err < 0.05
     assert abs(ratio - 1) < 0.02
     assert abs(share / ref_share - 1) < 0.05
+
+
+def write_smoke_vdb(path, n=24, seed=0):
+    """A smoke-like float grid 'density' (Gaussian puffs, peak 1) of n^3
+    voxels of 1/n m, written with Blender's OpenVDB module."""
+    from addon.export.volume_object import _openvdb
+    vdb = _openvdb()
+    rng = np.random.default_rng(seed)
+    x = (np.arange(n) + 0.5) / n
+    X, Y, Z = np.meshgrid(x, x, x, indexing="ij")
+    d = np.zeros((n, n, n))
+    for _ in range(5):
+        c, r = rng.uniform(0.3, 0.7, 3), rng.uniform(0.1, 0.2)
+        d += np.exp(-((X - c[0]) ** 2 + (Y - c[1]) ** 2 + (Z - c[2]) ** 2) / (2 * r * r))
+    grid = vdb.FloatGrid()
+    grid.copyFromArray((d / d.max()).astype(np.float32))
+    grid.name = "density"
+    grid.transform = vdb.createLinearTransform(voxelSize=1.0 / n)
+    vdb.write(path, grids=[grid])
+
+
+def smoke_scene(path):
+    """A smoke grid (a Volume object reading `path`, 2 m across, Principled
+    Volume density 6) on the floor under the factory light made a spot, in
+    place of the cube."""
+    scene = harness.factory_scene(RES)
+    harness.diffuse_materials()
+    harness.add_floor(0.5, size=12.0)
+    bpy.data.objects.remove(bpy.data.objects["Cube"])
+    volume = bpy.data.volumes.new("Smoke")
+    volume.filepath = path
+    ob = bpy.data.objects.new("Smoke", volume)
+    scene.collection.objects.link(ob)
+    ob.location = (-1.0, -1.0, -1.0)
+    ob.scale = (2.0, 2.0, 2.0)
+    mat = volume_material("SmokeMaterial", Density=6.0, Color=(0.8, 0.8, 0.8, 1))
+    volume.materials.append(mat)
+    light = bpy.data.objects["Light"]
+    light.data.type = "SPOT"
+    light.data.energy = 3000.0
+    light.data.spot_size = 1.2
+    light.location = (2.0, 1.0, 4.5)
+    light.rotation_euler = (0.25, 0.3, 0.0)
+    return scene
+
+
+def test_smoke_grid_matches_cycles(tmp_path):
+    """A heterogeneous OpenVDB grid lit by a spot light against Cycles at
+    1024 samples (MDLC walks nearest voxels, Cycles interpolates them):
+    mean relative error away from edges within 8%, energy within 3%."""
+    path = str(tmp_path / "smoke.vdb")
+    write_smoke_vdb(path)
+    scene = smoke_scene(path)
+    core, _, report = export_scene(bpy.context.evaluated_depsgraph_get())
+    grid = next(m for m in core.media if m.density is not None)
+    assert grid.density.values.shape == (24, 24, 24) and not report.warnings, report.warnings
+    ours = harness.render_mdlc(scene, eye_samples=64, volume_samples=16)["Combined"]
+    ref = harness.render_cycles(scene, 1024)["Combined"]
+    err = harness.relative_error(ours, ref, edge_contrast=4.0)
+    ratio = ours[..., :3].sum() / ref[..., :3].sum()
+    print(f"\nsmoke grid: error {100 * err:.2f}%, energy {ratio:.4f}")
+    assert err < 0.08
+    assert abs(ratio - 1) < 0.03
+
+
+def test_missing_vdb_is_warned_about(tmp_path):
+    """A Volume object whose file is gone: a warning names it, the rest of
+    the scene renders (finite, not black)."""
+    from addon.engine import last_render
+    scene = smoke_scene(str(tmp_path / "gone.vdb"))
+    out = harness.render_mdlc(scene, eye_samples=1)
+    assert np.isfinite(out["Combined"]).all() and out["Combined"][..., :3].max() > 0
+    said = " ".join(last_render["warnings"])
+    assert "Volume 'Smoke': its OpenVDB file" in said and "is missing" in said

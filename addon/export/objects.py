@@ -9,8 +9,8 @@ instance.
 import time
 
 import numpy as np
-from mdlc_core.scene import Instance, Scene, Texture
-from mdlc_core.volume.media import is_closed
+from mdlc_core.scene import Instance, Material, Scene, Texture
+from mdlc_core.volume.media import grid_box, is_closed
 
 from . import compat, motion
 from .camera import border_region, export_camera, export_depth_of_field, render_size
@@ -19,6 +19,7 @@ from .material import MaterialExporter, image_pixels
 from .mesh import export_mesh
 from .report import ExportError, Report
 from .volume import export_medium
+from .volume_object import export_volume_object
 
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
 
@@ -187,6 +188,7 @@ def _export(depsgraph, timings, blur, cache: ExportCache, view_camera):
     shading_offset = []  # objects with a shadow-terminator shading offset
     motion_keys, motion_steps, motion_deform = [], [], []  # per scene.instances, when blurred
     deforming = []  # objects whose deformation motion blur is not rendered (not meshes)
+    grid_media = []  # the media of Volume objects
     t_mesh = 0.0
     for inst in depsgraph.object_instances:
         ob = inst.object
@@ -228,6 +230,10 @@ def _export(depsgraph, timings, blur, cache: ExportCache, view_camera):
             light = export_light(ob, inst.matrix_world, report)
             if light is not None:
                 scene.lights.append(light)
+        elif kind == "VOLUME":
+            medium = export_volume_object(ob, inst.matrix_world, materials, report)
+            if medium is not None:
+                grid_media.append(medium)
     t1 = time.perf_counter()
     if shading_offset:
         report.warn(f"Shadow Terminator > Shading Offset is not rendered by MDLC (objects "
@@ -237,7 +243,7 @@ def _export(depsgraph, timings, blur, cache: ExportCache, view_camera):
         report.warn(f"Deformation motion blur is only rendered for meshes (objects "
                     f"{', '.join(sorted(deforming)[:5])}{', ...' if len(deforming) > 5 else ''}): "
                     "their shape is the one at the shutter's middle")
-    if not scene.instances:
+    if not scene.instances and not grid_media:
         raise ExportError("Nothing to render: the scene has no visible geometry "
                           "(check the objects' render visibility)")
     if cache.world is None:
@@ -253,6 +259,7 @@ def _export(depsgraph, timings, blur, cache: ExportCache, view_camera):
     if world_medium is not None:
         scene.world_medium = len(scene.media)
         scene.media.append(world_medium)
+    _add_grid_media(scene, grid_media)
     _check_volumes(scene, report)
     emissive = any(np.any(m.emission > 0) for m in scene.materials + scene.media)
     if not scene.lights and not emissive and not np.any(scene.world_color > 0):
@@ -269,6 +276,19 @@ def _export(depsgraph, timings, blur, cache: ExportCache, view_camera):
         timings.update(meshes=t_mesh, objects=t2 - t0 - t_mesh,
                        motion=time.perf_counter() - t2)
     return scene, region, report
+
+
+def _add_grid_media(scene: Scene, media: list) -> None:
+    """Each Volume object's medium, with a material of its own and the box
+    of its voxels as its boundary (world space)."""
+    for medium in media:
+        scene.media.append(medium)
+        scene.materials.append(Material(medium.name, volume=len(scene.media) - 1,
+                                        surface=False))
+        scene.meshes.append(grid_box(medium.density, medium.name))
+        scene.instances.append(Instance(len(scene.meshes) - 1, np.eye(4),
+                                        np.array([len(scene.materials) - 1], np.int32),
+                                        name=medium.name))
 
 
 def _check_volumes(scene: Scene, report) -> None:

@@ -1,0 +1,137 @@
+"""Volume objects (OpenVDB files) -> a grid medium bounded by the box of
+its voxels (mdlc_core.DensityGrid, volume.media.grid_box).
+
+Blender's VolumeGrid exposes no voxel values, so the object's file
+(volume.filepath, or the frame's file of a sequence) is read with the
+OpenVDB Python module Blender ships (`openvdb` from 4.4, `pyopenvdb`
+before). The grid is the one the material's Principled Volume names as
+Density Attribute ("density" by default; else the first float grid); its
+medium is the material's volume (per unit density) times the grid, in the
+object's transform. What cannot be read is warned about and the object
+is left out (rendered as empty space).
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+import sys
+
+import bpy
+import numpy as np
+from mdlc_core.scene import DensityGrid, Medium
+
+from .report import Report
+
+
+def _openvdb():
+    """Blender's OpenVDB module, or None. Blender as a Python module (bpy)
+    keeps it in its own site-packages, off sys.path: that folder is tried
+    too."""
+    for attempt in range(2):
+        for name in ("openvdb", "pyopenvdb"):
+            try:
+                return __import__(name)
+            except ImportError:
+                continue
+        if attempt == 0:
+            local = bpy.utils.resource_path("LOCAL")
+            version = f"python{sys.version_info.major}.{sys.version_info.minor}"
+            for folder in (os.path.join(local, "python", "lib", version, "site-packages"),
+                           os.path.join(local, "python", "lib", "site-packages")):
+                if os.path.isdir(folder) and folder not in sys.path:
+                    sys.path.append(folder)
+    return None
+
+
+def _density_name(mat) -> str:
+    """The grid the material's Principled Volume reads as density."""
+    tree = mat.node_tree if mat is not None and mat.use_nodes else None
+    for node in tree.nodes if tree is not None else ():
+        if node.type == "PRINCIPLED_VOLUME":
+            attr = node.inputs.get("Density Attribute")
+            if attr is not None and attr.default_value:
+                return str(attr.default_value)
+    return "density"
+
+
+def _index_to_world(transform, origin) -> np.ndarray:
+    """The affine map (4, 4) from the array's index coordinates (voxel
+    origin at `origin`, OpenVDB ijk) to the file's world space."""
+    p0 = np.array(transform.indexToWorld(tuple(float(c) for c in origin)), np.float64)
+    m = np.eye(4)
+    for axis in range(3):
+        step = np.array(origin, np.float64)
+        step[axis] += 1.0
+        m[:3, axis] = np.array(transform.indexToWorld(tuple(step)), np.float64) - p0
+    m[:3, 3] = p0
+    return m
+
+
+def read_density(path: str, name: str, report: Report, owner: str):
+    """(values (nx, ny, nz) float32, index_to_world (4, 4)) of the float
+    grid `name` of an OpenVDB file (else its first float grid), or None
+    with a warning."""
+    vdb = _openvdb()
+    if vdb is None:
+        report.warn(f"{owner}: this Blender has no OpenVDB Python module; the volume is "
+                    "not rendered")
+        return None
+    if not os.path.isfile(path):
+        report.warn(f"{owner}: its OpenVDB file {path!r} is missing; the volume is not "
+                    "rendered")
+        return None
+    try:
+        grids, _ = vdb.readAll(path)
+    except Exception as error:  # a damaged or foreign file
+        report.warn(f"{owner}: its OpenVDB file {path!r} could not be read ({error}); the "
+                    "volume is not rendered")
+        return None
+    floats = [g for g in grids if type(g).__name__ in ("FloatGrid", "DoubleGrid")]
+    grid = next((g for g in floats if g.name == name), floats[0] if floats else None)
+    if grid is None:
+        report.warn(f"{owner}: its OpenVDB file has no float grid; the volume is not rendered")
+        return None
+    if grid.name != name:
+        report.warn(f"{owner}: its OpenVDB file has no grid {name!r}; grid {grid.name!r} is "
+                    "used as density")
+    lo, hi = grid.evalActiveVoxelBoundingBox()
+    shape = tuple(int(h - l + 1) for l, h in zip(lo, hi))
+    if min(shape) <= 0 or np.prod(shape) > 512 ** 3:
+        report.warn(f"{owner}: its density grid is empty or larger than 512^3 voxels; the "
+                    "volume is not rendered")
+        return None
+    values = np.zeros(shape, np.float32)
+    grid.copyToArray(values, ijk=tuple(int(c) for c in lo))
+    return values, _index_to_world(grid.transform, lo)
+
+
+def export_volume_object(ob, matrix_world, materials, report: Report) -> Medium | None:
+    """The grid Medium of a Volume object (its material's volume times its
+    density grid, placed by matrix_world), None when it renders nothing."""
+    owner = f"Volume '{ob.name}'"
+    data = ob.data
+    mat = data.materials[0] if len(data.materials) else None
+    index = materials.material_id(mat) if mat is not None else -1
+    base = materials.materials[index] if index >= 0 else None
+    if base is None or base.volume < 0:
+        report.warn(f"{owner}: it has no material with a volume; it is not rendered")
+        return None
+    path = getattr(data.grids, "frame_filepath", "") or data.filepath
+    read = read_density(bpy.path.abspath(path), _density_name(mat), report, owner)
+    if read is None:
+        return None
+    values, index_to_world = read
+    to_world = np.asarray(matrix_world, np.float64) @ index_to_world
+    if not np.isfinite(to_world).all() or abs(np.linalg.det(to_world[:3, :3])) < 1e-30:
+        report.warn(f"{owner}: its transform is degenerate; it is not rendered")
+        return None
+    medium = materials.media[base.volume]
+    scale = 1.0
+    if getattr(data.render, "space", "OBJECT") == "OBJECT":
+        # Render > Space: Object keeps the look whatever the object's scale:
+        # density per metre shrinks as the object grows.
+        lengths = np.linalg.norm(np.asarray(matrix_world, np.float64)[:3, :3], axis=0)
+        scale = 1.0 / max(float(lengths.mean()), 1e-30)
+    values = values * np.float32(scale)
+    return dataclasses.replace(medium, name=ob.name,
+                               density=DensityGrid(values, np.linalg.inv(to_world)))
