@@ -2,7 +2,8 @@
 # Regenerate every measured document and chart of docs/ in one run:
 # docs/benchmarks.md and docs/mdlc.md (tools/benchmarks.sh), docs/speed_accuracy.md
 # (tools/speed_accuracy.sh), docs/defaults.md (tools/defaults_sweep.sh),
-# docs/motion_blur.md (tools/motion_blur.sh), docs/denoise.md (tools/denoise_compare.sh),
+# docs/motion_blur.md (tools/motion_blur.sh), docs/volumes.md (tools/volumes.sh),
+# docs/denoise.md (tools/denoise_compare.sh),
 # docs/validation.md (tools/validate_cycles.py), docs/viewport.md and the
 # Properties screenshots (tools/blender_lane.sh, real Blender), with their
 # images. Each header names the commit it was measured at.   tools/docs.sh
@@ -12,6 +13,7 @@ HERE="$(dirname "${BASH_SOURCE[0]}")"
 "$HERE/speed_accuracy.sh"
 "$HERE/defaults_sweep.sh"
 "$HERE/motion_blur.sh"
+"$HERE/volumes.sh"
 "$HERE/denoise_compare.sh"
 source "$HERE/env.sh"
 python "$HERE/validate_cycles.py"

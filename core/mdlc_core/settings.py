@@ -37,7 +37,7 @@ class LightSampling:
     area: int = 64
     sphere: int = 16
     sun: int = 16
-    emission: int = 1024  # for all emissive surfaces of the scene together
+    emission: int = 1024  # for all emissive surfaces together, as many for emissive media
     world: int = 1024  # directions the world background becomes
     seed: int = 0
 

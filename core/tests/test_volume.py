@@ -10,7 +10,7 @@ from mdlc_core.passes import LIGHT_PASSES, light_pass_images
 from mdlc_core.renderer.prepared import PreparedScene
 from mdlc_core.volume.media import phase_ratio
 from checks import assert_within_bound, luminance, relative_errors, render_pair
-from scenes import box, corner_scene, floor_scene, look_at, many_lights_scene, translate
+from scenes import box, centre, corner_scene, floor_scene, look_at, many_lights_scene, translate
 
 LIGHT = np.array([0.0, 4.0, 1.0])  # 1 m above the camera ray, 4 m along it
 POWER = 100.0
@@ -383,3 +383,27 @@ def test_pixels_are_grouped_by_gather_tree_size():
     assert sorted(np.concatenate(classes).tolist()) == [0, 2, 3, 4]
     assert sorted(len(c) for c in classes) == [1, 1, 2]
     assert [len(c) for c in _size_classes(np.repeat([0, 1], [16, 60]), 2)] == [2]
+
+
+def test_emissive_medium_lights_the_scene_and_is_seen():
+    """A small box of glowing gas (emission 5 W/(m^3 sr), no extinction)
+    2 m above a floor lights it as a point light of the same power (4 pi x
+    emission x volume) within 1%, and the camera looking through the box
+    sees emission x its thickness."""
+    def scene(gas):
+        sc = floor_scene(width=8, height=8, ortho_scale=0.1)
+        if gas:
+            sc.media.append(m.Medium("glow", emission=np.full(3, 5.0)))
+            sc.materials.append(m.Material("glow", volume=0, surface=False))
+            sc.meshes.append(box((-0.1, -0.1, 1.9), (0.1, 0.1, 2.1), "glow"))
+            sc.instances.append(m.Instance(1, np.eye(4), np.array([1])))
+        else:
+            power = 4 * np.pi * 5.0 * 0.2 ** 3
+            sc.lights.append(m.Light("p", "POINT", np.ones(3), power, translate(0, 0, 2.0)))
+        return sc
+    settings = m.RenderSettings(method="EXACT", eye_samples=4)
+    gas, lamp = m.render(scene(True), settings), m.render(scene(False), settings)
+    floor = 0.5 / np.pi * 5.0 * 0.2 ** 3 / 4.0  # albedo / pi x E, E = emission V / d^2
+    seen = 5.0 * 0.2  # the camera looks down through the box
+    assert abs(centre(lamp)[0] / floor - 1) < 0.01
+    assert abs((centre(gas)[0] - seen) / floor - 1) < 0.01, (centre(gas), seen, floor)

@@ -45,7 +45,9 @@ class RenderStats:
     trees ("gather_trees"), the sum over pairs, exact or by cuts ("lights_sum")."""
     ray_seconds: dict = field(default_factory=dict)
     """Thread time inside Embree per kind of ray ("camera", "shadow", and
-    "light" for VPL paths, traced while preparing)."""
+    "light" for VPL paths, traced while preparing), and with media the
+    walks through them of the render's eye and shadow rays ("media",
+    boundary queries and voxels included)."""
     peak_memory: int = 0
     """Peak resident memory of the process at the end of the render, bytes."""
     camera_inside: bool = False

@@ -24,6 +24,7 @@ from ..scene import Scene
 from ..settings import METHODS, RenderSettings
 from ..trace.geometry import build_geometry
 from ..trace.tracer import Tracer
+from ..volume.emission import volume_light_points
 from ..volume.media import media_table
 from ..volume.tracing import MediaTracer
 from .film import RenderStats
@@ -125,11 +126,12 @@ class PreparedScene:
         direct.group = groups[direct.source] if len(direct) else direct.group
         world = world_light_points(scene, sampling)
         world.group[:] = scene.group_index(scene.world_lightgroup)
-        self.lights = LightPoints.concatenate([
-            direct,
-            emissive_light_points(self.geometry, self.materials, sampling.emission,
-                                  sampling.seed),
-            world])
+        parts = [direct, emissive_light_points(self.geometry, self.materials, sampling.emission,
+                                               sampling.seed), world]
+        if self.media is not None:
+            parts.append(volume_light_points(self.media, self.geometry, sampling.emission,
+                                             sampling.seed))
+        self.lights = LightPoints.concatenate(parts)
         vpls = trace_vpls(self.lights, self.geometry, self.materials, self.tracer,
                           settings.indirect, scene.time_instants, self.media)
         self.lights = LightPoints.concatenate([self.lights, vpls])

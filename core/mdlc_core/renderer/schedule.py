@@ -100,6 +100,8 @@ class Renderer:
         st.pixels = st.gather_points = st.eye_rays = st.cut_pairs = st.max_cut = 0
         st.core_seconds, st.nonfinite = {}, {}
         traced = (self.tracer.shadow_rays, dict(self.tracer.seconds))
+        media = self.prepared.media
+        walked = media.seconds if media is not None else 0.0
         film = Film(w, h, st, self.scene.film_transparent, len(self.scene.light_groups),
                     self.settings.light_passes)
         out = film.output
@@ -130,6 +132,8 @@ class Renderer:
             if on_band is not None:
                 on_band(done / max(1, w * h), out)
         film.finish(self.tracer, *traced)
+        if media is not None:
+            self.stats.ray_seconds["media"] = media.seconds - walked
         self.stats.seconds["shade"] = time.perf_counter() - t0
         return out
 

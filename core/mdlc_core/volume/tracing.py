@@ -93,3 +93,19 @@ class MediaTracer:
 
         map_ranges(run, n)
         return through, emitted, dist, weight, phase_g
+
+    def inside(self, points: np.ndarray, medium: int) -> np.ndarray:
+        """(N,) whether the medium holds each point (N, 3) (the static
+        boundaries: time instant -1)."""
+        n = len(points)
+        out = np.zeros(n, np.bool_)
+        if n == 0:
+            return out
+        p32 = np.ascontiguousarray(points, np.float32)
+
+        def run(a, b):
+            walk.inside_loop(self._boundaries, self._arrays, p32[a:b], int(medium), out[a:b],
+                             walk.scratch(len(self.media.extinction), embree.scratch()))
+
+        map_ranges(run, n)
+        return out

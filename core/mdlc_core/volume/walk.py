@@ -353,3 +353,14 @@ def _density_at(md, g, ox, oy, oz, dx, dy, dz, t):
     if 0 <= ix < nxg and 0 <= iy < nyg and 0 <= iz < nzg:
         return float(md.values[md.grid_offset[g] + (ix * nyg + iy) * nzg + iz])
     return 0.0
+
+
+@jit
+def inside_loop(b, md, p, medium, out, w):
+    """out[k] = whether medium `medium` holds point p[k] (crossings of a
+    ray from it along +z; w: scratch)."""
+    for k in range(len(p)):
+        n = _crossings(b, p[k, 0], p[k, 1], p[k, 2], 0.0, 0.0, 1.0, -1, w) if len(
+            b.handles) else 0
+        _start(n, md, w)
+        out[k] = w.depth[medium] > 0
