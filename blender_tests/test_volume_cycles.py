@@ -81,10 +81,12 @@ def test_open_volume_mesh_is_warned_about(scene):
     assert "Sheet hold a volume but their meshes are not closed" in said
 
 
-def shaft_scene(world_fog: bool, anisotropy=0.0):
+def shaft_scene(world_fog: bool, anisotropy=0.0, area_lights=0):
     """The factory cube on a floor, lit by a narrow spot light from above
     through fog (a box of Principled Volume around them, or the World's
-    volume), seen by the factory camera."""
+    volume), seen by the factory camera; with `area_lights` small area
+    lights in a ring inside the fog too (64 light points each: MDLC cuts
+    through them)."""
     scene = harness.factory_scene(RES)
     harness.diffuse_materials()
     harness.add_floor(0.5, size=12.0)
@@ -106,15 +108,26 @@ def shaft_scene(world_fog: bool, anisotropy=0.0):
         world.node_tree.links.new(node.outputs[0], out.inputs["Volume"])
     else:
         fog_box(volume_material("Fog", **fog), size=9.0, location=(0, 0, 2.5))
+    for k in range(area_lights):
+        angle = 2 * np.pi * k / area_lights
+        data = bpy.data.lights.new(f"Area{k}", "AREA")
+        data.energy, data.size = 60.0, 0.3
+        data.color = (1.0, 0.6 + 0.4 * (k % 2), 0.5 + 0.5 * (k % 3 == 0))
+        ob = bpy.data.objects.new(f"Area{k}", data)
+        ob.location = (3.0 * np.cos(angle), 3.0 * np.sin(angle), 2.5)
+        ob.rotation_euler = (0.6 * np.sin(angle), -0.6 * np.cos(angle), 0.0)
+        scene.collection.objects.link(ob)
     return scene
 
 
-@pytest.mark.parametrize("world_fog, anisotropy", [(False, 0.0), (True, 0.0), (False, 0.6)])
-def test_light_shaft_in_fog_matches_cycles(world_fog, anisotropy):
-    """A spot light's shaft in fog against Cycles at 1024 samples: mean
-    relative error away from edges within 5%, energy within 2%; the Volume
-    Direct pass holds the fog's light."""
-    scene = shaft_scene(world_fog, anisotropy)
+@pytest.mark.parametrize("world_fog, anisotropy, area_lights",
+                         [(False, 0.0, 0), (True, 0.0, 0), (False, 0.6, 0), (False, 0.0, 10)])
+def test_light_shaft_in_fog_matches_cycles(world_fog, anisotropy, area_lights):
+    """A spot light's shaft in fog against Cycles at 1024 samples (and 10
+    area lights in the fog: 640 light points, cut by MDLC): mean relative
+    error away from edges within 5%, energy within 2%; the Volume Direct
+    pass holds the fog's light."""
+    scene = shaft_scene(world_fog, anisotropy, area_lights)
     bpy.context.view_layer.cycles.use_pass_volume_direct = True
     ours = harness.render_mdlc(scene, eye_samples=64, volume_samples=16)
     ref = harness.render_cycles(scene, 1024)
@@ -124,7 +137,7 @@ def test_light_shaft_in_fog_matches_cycles(world_fog, anisotropy):
     vol = pass_name("VolumeDir")
     share = ours[vol].sum() / a[..., :3].sum()
     ref_share = ref[vol].sum() / b[..., :3].sum()
-    print(f"\nfog world={world_fog} g={anisotropy}: error {100 * err:.2f}%, energy {ratio:.4f}, "
+    print(f"\nfog world={world_fog} g={anisotropy} area lights {area_lights}: error {100 * err:.2f}%, energy {ratio:.4f}, "
           f"volume share {share:.3f} (Cycles {ref_share:.3f})")
     assert err < 0.05
     assert abs(ratio - 1) < 0.02
@@ -203,3 +216,22 @@ def test_missing_vdb_is_warned_about(tmp_path):
     assert np.isfinite(out["Combined"]).all() and out["Combined"][..., :3].max() > 0
     said = " ".join(last_render["warnings"])
     assert "Volume 'Smoke': its OpenVDB file" in said and "is missing" in said
+
+
+def test_fluid_domain_grid_maps_onto_its_box():
+    """A gas domain's density (flat, x fastest) becomes a grid over the
+    domain's box: voxel (i, j, k) centred at lo + (i + 1/2) size, placed
+    by the object's matrix; an empty or unsimulated domain gives none."""
+    from addon.export.volume_object import domain_grid
+    res = (4, 3, 2)
+    flat = np.arange(np.prod(res), dtype=np.float32) + 1.0  # x fastest
+    matrix = np.eye(4)
+    matrix[:3, 3] = (10.0, 0.0, 0.0)
+    grid = domain_grid(flat, res, (-1, -1, -1), (1, 1, 1), matrix)
+    assert grid.values.shape == res
+    assert grid.values[1, 2, 1] == flat[1 + 2 * 4 + 1 * 12]
+    centre = np.array([10.0 - 1 + 1.5 * 0.5, -1 + 2.5 * (2 / 3), -1 + 1.5 * 1.0, 1.0])
+    assert np.allclose(grid.world_to_index @ centre, [1, 2, 1, 1])
+    assert domain_grid(np.zeros(24), res, (-1, -1, -1), (1, 1, 1), matrix) is None
+    assert domain_grid([], (0, 0, 0), (-1, -1, -1), (1, 1, 1), matrix) is None
+

@@ -19,7 +19,7 @@ from .material import MaterialExporter, image_pixels
 from .mesh import export_mesh
 from .report import ExportError, Report
 from .volume import export_medium
-from .volume_object import export_volume_object
+from .volume_object import export_fluid_domain, export_volume_object, fluid_domain
 
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
 
@@ -193,7 +193,11 @@ def _export(depsgraph, timings, blur, cache: ExportCache, view_camera):
     for inst in depsgraph.object_instances:
         ob = inst.object
         kind = ob.type
-        if kind in GEOMETRY_TYPES:
+        if kind == "MESH" and fluid_domain(ob) is not None:
+            medium = export_fluid_domain(ob, inst.matrix_world, materials, report)
+            if medium is not None:
+                grid_media.append(medium)
+        elif kind in GEOMETRY_TYPES:
             key = (ob.original.as_pointer(), _data_pointer(ob))
             info = shared.get(key)
             if info is None:

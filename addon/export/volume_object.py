@@ -1,5 +1,6 @@
-"""Volume objects (OpenVDB files) -> a grid medium bounded by the box of
-its voxels (mdlc_core.DensityGrid, volume.media.grid_box).
+"""Volume objects (OpenVDB files) and gas fluid domains -> a grid medium
+bounded by the box of its voxels (mdlc_core.DensityGrid,
+volume.media.grid_box).
 
 Blender's VolumeGrid exposes no voxel values, so the object's file
 (volume.filepath, or the frame's file of a sequence) is read with the
@@ -135,3 +136,56 @@ def export_volume_object(ob, matrix_world, materials, report: Report) -> Medium 
     values = values * np.float32(scale)
     return dataclasses.replace(medium, name=ob.name,
                                density=DensityGrid(values, np.linalg.inv(to_world)))
+
+
+def fluid_domain(ob):
+    """The gas fluid domain settings of a mesh object, or None."""
+    for mod in getattr(ob, "modifiers", ()):
+        if mod.type == "FLUID" and mod.fluid_type == "DOMAIN" and \
+                mod.domain_settings.domain_type == "GAS":
+            return mod.domain_settings
+    return None
+
+
+def domain_grid(density, resolution, bounds_lo, bounds_hi, matrix_world):
+    """DensityGrid of a fluid domain's flat density (x fastest, as Mantaflow
+    stores it) over the object-space box bounds_lo..bounds_hi, placed by
+    matrix_world; None when the sizes disagree or nothing is there."""
+    res = tuple(int(r) for r in resolution)
+    values = np.asarray(density, np.float32)
+    if min(res, default=0) <= 0 or values.size != int(np.prod(res)) or not values.any():
+        return None
+    values = values.reshape(res[2], res[1], res[0]).transpose(2, 1, 0)
+    lo, hi = np.asarray(bounds_lo, np.float64), np.asarray(bounds_hi, np.float64)
+    size = (hi - lo) / np.asarray(res, np.float64)
+    to_object = np.eye(4)
+    to_object[:3, :3] = np.diag(size)
+    to_object[:3, 3] = lo + 0.5 * size  # voxel 0's centre
+    to_world = np.asarray(matrix_world, np.float64) @ to_object
+    if not np.isfinite(to_world).all() or abs(np.linalg.det(to_world[:3, :3])) < 1e-30:
+        return None
+    return DensityGrid(np.ascontiguousarray(values), np.linalg.inv(to_world))
+
+
+def export_fluid_domain(ob, matrix_world, materials, report: Report) -> Medium | None:
+    """The grid Medium of a gas fluid domain at the current frame (its
+    material's volume times the simulated density over the domain's box),
+    None (with a warning) when there is no density to render."""
+    owner = f"Fluid domain '{ob.name}'"
+    settings = fluid_domain(ob)
+    mat = ob.active_material
+    index = materials.material_id(mat) if mat is not None else -1
+    base = materials.materials[index] if index >= 0 else None
+    if base is None or base.volume < 0:
+        report.warn(f"{owner}: it has no material with a volume; it is not rendered")
+        return None
+    if settings.use_adaptive_domain:
+        report.warn(f"{owner}: adaptive domains are rendered over the whole domain box")
+    corners = np.array([tuple(c) for c in ob.bound_box], np.float64)
+    grid = domain_grid(settings.density_grid, settings.domain_resolution, corners.min(axis=0),
+                       corners.max(axis=0), matrix_world)
+    if grid is None:
+        report.warn(f"{owner}: it holds no simulated smoke at this frame (bake or play the "
+                    "simulation); it is not rendered")
+        return None
+    return dataclasses.replace(materials.media[base.volume], name=ob.name, density=grid)
