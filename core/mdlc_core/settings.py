@@ -21,7 +21,9 @@ class CutSettings:
     of its cut's pairs, which grows like the square root of their number
     (one cut per pixel replaces the cuts of its gather points, whose errors
     averaged out). Calibrated in tools/bench_mdlc.py so that 99% of pixels
-    stay within 2x error_ratio of the exact sum."""
+    stay within 2x error_ratio of the exact sum; a pixel with more gather
+    points than eye samples (volume points) gets pixel_pairs x sqrt(their
+    ratio) (renderer/band.py)."""
     error_ratio: float = 0.02
     floor: float = 1e-3
     max_cut: int = 4000

@@ -276,8 +276,8 @@ def _threshold(cfg, st, g):
     lum = (st.total[g, 0] * cfg.luminance[0] + st.total[g, 1] * cfg.luminance[1]
            + st.total[g, 2] * cfg.luminance[2])
     level = cfg.error_ratio * max(lum, cfg.floor[g])
-    if cfg.pixel_pairs > 0.0:
-        level *= min(1.0, np.sqrt(cfg.pixel_pairs / max(st.cut[g], 1)))
+    if cfg.pixel_pairs[g] > 0.0:
+        level *= min(1.0, np.sqrt(cfg.pixel_pairs[g] / max(st.cut[g], 1)))
     return level
 
 
@@ -399,7 +399,7 @@ def refine_step(gp, gt, lp, lt, cfg, st, occluded, transmittance, nprev, cap):
 
 def shade_cuts(points: ShadingPoints, gather: GatherTree, floor: np.ndarray,
                lights: LightArrays, tree: LightNodes, tracer: Tracer, settings: CutSettings,
-               roots: np.ndarray, pixel_pairs: float | None = None,
+               roots: np.ndarray, pixel_pairs=None,
                light_groups: int = 0, light_passes: bool = False, media=None) -> CutResult:
     """Radiance reaching the eye through each group of gather points, by a
     cut through the product of its gather tree and the light tree (tree:
@@ -408,7 +408,8 @@ def shade_cuts(points: ShadingPoints, gather: GatherTree, floor: np.ndarray,
     floor (G,) is the absolute floor of each group in the gather points'
     units (the sum of its S_j x settings.floor). Pairs may keep a bound of
     error_ratio x the group's estimate, times min(1, sqrt(pixel_pairs /
-    cut size)) when pixel_pairs is given (MDLC). roots (G, K), padded with
+    cut size)) when pixel_pairs is given (MDLC; a number, or one per
+    group). roots (G, K), padded with
     -1, are the light-tree roots each group's cut starts from; light_groups:
     the number of light groups to split the radiance into (lights.group);
     light_passes: split it into the light passes too; media: the scene's
@@ -421,7 +422,9 @@ def shade_cuts(points: ShadingPoints, gather: GatherTree, floor: np.ndarray,
     st = new_state(groups, window, cap, gt.lobes, roots.shape[1], light_groups, light_passes,
                    media is not None)
     cfg = CutConfig(float(settings.error_ratio), np.ascontiguousarray(floor, np.float64),
-                    float(pixel_pairs or 0.0), int(max(1, settings.max_cut)),
+                    np.ascontiguousarray(np.broadcast_to(
+                        np.asarray(0.0 if pixel_pairs is None else pixel_pairs, np.float64),
+                        (groups,))), int(max(1, settings.max_cut)),
                     np.ascontiguousarray(roots, np.int64), LUMINANCE,
                     np.ascontiguousarray(gt.rep_set % tree.rep.shape[1], np.int64),
                     int(gt.rep.shape[0]), PENDING, SPLITS, int(light_groups), bool(light_passes),

@@ -144,6 +144,13 @@ def _mdlc(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.
     floor = pixel_weight * st.cut.floor
     always = np.where(tree.root_time < 0, p.light_nodes.new_id[tree.roots], -1)
     k = len(p.scene.light_groups)
+    # A pixel with more gather points than eye samples (volume points) has
+    # its pairs' bounds tightened later: pixel_pairs x sqrt(gather points /
+    # eye samples) (1 for surfaces alone). Measured in fog (test_volume.py:
+    # 100% of pixels within 2 x error_ratio, p99 <= 3.0%, against p99 <= 1.7%
+    # and cuts 1.2-1.9x as large with pixel_pairs alone).
+    spp = max(1, st.eye_samples)
+    pixel_pairs = st.cut.pixel_pairs * np.sqrt(np.maximum(1.0, np.bincount(slot, minlength=n) / spp))
     out = None
     for pixels in _size_classes(slot, n):
         t0 = time.perf_counter()
@@ -158,7 +165,7 @@ def _mdlc(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.
         seconds["gather_trees"] = seconds.get("gather_trees", 0.0) + time.perf_counter() - t0
         res = shade_cuts(sub, gather, floor[pixels], p.light_arrays, p.light_nodes, p.tracer,
                          st.cut, np.broadcast_to(always, (len(pixels), len(always))),
-                         st.cut.pixel_pairs, k, st.light_passes, p.media)
+                         pixel_pairs[pixels], k, st.light_passes, p.media)
         more = _per_pixel(res, pixels, n)
         out = more if out is None else {key: None if v is None else v + more[key]
                                         for key, v in out.items()}
@@ -182,7 +189,7 @@ def _mdlc(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.
         sub_floor = np.maximum(share * st.cut.floor,
                                always_lum[pixel] * share / np.maximum(pixel_weight[pixel], 1e-30))
         res = shade_cuts(sub, gather, sub_floor, p.light_arrays, p.light_nodes, p.tracer,
-                         st.cut, roots, st.cut.pixel_pairs, k, st.light_passes, p.media)
+                         st.cut, roots, pixel_pairs[pixel], k, st.light_passes, p.media)
         more = _per_pixel(res, pixel, n)
         out = {key: None if v is None else v + more[key] for key, v in out.items()}
     out["max_cut"] = int(out["cut"].max(initial=0))
