@@ -22,11 +22,17 @@ BUILDERS = ["agglomerative", "morton"]
 
 
 def mixed_lights(n=600, seed=0):
-    """Every kind with every per-point option: spots, falloff offsets, spreads."""
+    """Every kind with every per-point option: spots, falloff offsets,
+    spreads, phase lobes."""
     rng = np.random.default_rng(seed)
     k = n // 4
     pos = np.c_[rng.uniform(-2, 2, (k, 2)), rng.uniform(0.05, 2, k)]
     omni = make_points(OMNI, pos, np.zeros(3), rng.uniform(0, 1, (k, 3)), 0, falloff_offset=0.01)
+    lobed = np.arange(k) % 2 == 0  # volume VPLs: Henyey-Greenstein lobes about random axes
+    axis = rng.normal(size=(k, 3))
+    omni.normal = np.where(lobed[:, None], axis / np.linalg.norm(axis, axis=1, keepdims=True),
+                           0.0)
+    omni.phase_g = np.where(lobed, rng.uniform(0.0, 0.9, k), 0.0)
     spot_m = np.eye(4)
     spot_m[:3, :3] = [[1, 0, 0], [0, 0.8, -0.6], [0, 0.6, 0.8]]
     spots = make_points(OMNI, pos + 0.3, np.zeros(3), rng.uniform(0, 1, (k, 3)), 1, spot_m,

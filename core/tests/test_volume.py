@@ -407,3 +407,34 @@ def test_emissive_medium_lights_the_scene_and_is_seen():
     seen = 5.0 * 0.2  # the camera looks down through the box
     assert abs(centre(lamp)[0] / floor - 1) < 0.01
     assert abs((centre(gas)[0] - seen) / floor - 1) < 0.01, (centre(gas), seen, floor)
+
+
+def test_volume_vpls_emit_their_media_lobes():
+    """In forward-scattering fog (g = 0.6) a path's first volume VPL emits
+    the phase lobe about the direction the light came in (radially out of
+    the point light), and a gather point ahead of it gets
+    ((1 + g) / (1 - g))^3 = 64 times the light of one behind it."""
+    from mdlc_core.cuts.arrays import gather_points, light_arrays
+    from mdlc_core.cuts.pair_terms import pair_terms
+    from mdlc_core.gather.points import ShadingPoints
+    from mdlc_core.lights.points import OMNI, VPL_SOURCE
+    from mdlc_core.settings import VPLSettings
+    medium = fog(0.6)
+    sc = ray_scene(medium)
+    sc.meshes.append(box((900, 900, 900), (901, 901, 901), "far"))
+    sc.materials.append(m.Material("grey"))
+    sc.instances.append(m.Instance(0, np.eye(4), np.array([0])))
+    lights = PreparedScene(sc, m.RenderSettings(indirect=VPLSettings(paths=500, bounces=1))).lights
+    vpl = np.nonzero((lights.source == VPL_SOURCE) & (lights.kind == OMNI))[0]
+    out = lights.position[vpl] - LIGHT
+    out /= np.linalg.norm(out, axis=1, keepdims=True)
+    assert np.allclose(np.einsum("ij,ij->i", lights.normal[vpl], out), 1.0, atol=1e-6)
+    assert np.allclose(lights.phase_g[vpl], 0.6)
+    one = vpl[:1]
+    p = lights.position[one[0]] + np.array([lights.normal[one[0]], -lights.normal[one[0]]])
+    points = ShadingPoints(p, np.zeros((2, 3)), np.zeros((2, 3)), np.tile([0, 0, 1.0], (2, 1)),
+                           np.ones(2), np.ones((2, 1, 3)), volume=np.ones(2, bool))
+    sub = type(lights)(*(getattr(lights, f)[one] for f in lights.__dataclass_fields__))
+    u, _, _ = pair_terms(gather_points(points), np.arange(2), light_arrays(sub),
+                         np.zeros(2, np.int64), 1)
+    assert u[0, 0] / u[1, 0] == pytest.approx(((1 + 0.6) / (1 - 0.6)) ** 3, rel=1e-9)

@@ -25,13 +25,13 @@ from ..trace.tracer import surface_steps
 # Light points: one row of `point` per light point (what a pair term reads,
 # in two cache lines), columns:
 L_POSITION, L_NORMAL, L_FALLOFF, L_MIN_D2, L_SPREAD_TAN, L_SPREAD_NORM = 0, 3, 6, 7, 8, 9
-L_SPOT_COS, L_SPOT_SMOOTH, L_KIND, L_TIME = 10, 11, 12, 13
+L_SPOT_COS, L_SPOT_SMOOTH, L_KIND, L_TIME, L_PHASE_G = 10, 11, 12, 13, 14
 LightArrays = namedtuple("LightArrays", ["point", "spot_to_local", "intensity", "group",
                                          "indirect"])
 # Light-tree nodes: one row of `node` per node (what a pair bound reads),
 # columns:
 N_CENTRE, N_HALF, N_INTENSITY, N_FALLOFF, N_CLAMP, N_CONE_HALF = 0, 3, 6, 9, 10, 11
-N_EMIT, N_DIAGONAL, N_KIND = 12, 13, 14
+N_EMIT, N_DIAGONAL, N_KIND, N_PHASE_LO = 12, 13, 14, 15
 LightNodes = namedtuple("LightNodes", ["node", "cone_frame", "child", "rep", "new_id"])
 GatherPoints = namedtuple("GatherPoints", [
     "position", "normal", "geometric_normal", "wo", "alpha", "time", "steps", "terminator",
@@ -65,6 +65,7 @@ def light_arrays(lights: LightPoints) -> LightArrays:
     point[:, L_SPOT_SMOOTH] = lights.spot_smooth
     point[:, L_KIND] = lights.kind
     point[:, L_TIME] = lights.time
+    point[:, L_PHASE_G] = lights.phase_g
     return LightArrays(point, _f(lights.spot_to_local), _f(lights.intensity), _i(lights.group),
                        np.ascontiguousarray(lights.source == VPL_SOURCE, np.int8))
 
@@ -95,7 +96,8 @@ def light_nodes(tree: LightTree) -> LightNodes:
     so a node's children sit next to it in memory): node (N, 16) float64
     with the N_* columns (box centre and half extents, summed intensity,
     smallest falloff offset and distance clamp, emission cone half-angle,
-    largest emission factor, box diagonal, kind), cone_frame (N, 3, 3) of
+    largest emission factor (OMNI: the largest phase |g|), box diagonal,
+    kind, the smallest phase |g| of OMNI nodes), cone_frame (N, 3, 3) of
     the emission cones, child (N, 2) (-1: a leaf), rep (N, R)
     representative light points per set (light point indices, as in
     LightPoints), new_id (len(tree),) the new number of each node of the
@@ -117,6 +119,7 @@ def light_nodes(tree: LightTree) -> LightNodes:
     node[:, N_EMIT] = tree.emit_max[order]
     node[:, N_DIAGONAL] = 2.0 * np.linalg.norm(half, axis=1)
     node[:, N_KIND] = tree.kind[order]
+    node[:, N_PHASE_LO] = tree.phase_lo[order]
     left, right = tree.left[order], tree.right[order]
     child = np.stack([np.where(left >= 0, new_id[left], -1),
                       np.where(right >= 0, new_id[right], -1)], axis=1)

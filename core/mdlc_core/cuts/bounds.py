@@ -9,7 +9,9 @@ factor. At volume points the diffuse lobe's cosine is the phase
 function's ratio to isotropic (cuts/pair_terms.py), bounded by its value
 at the largest cosine between the node's phase-axis cone and the
 directions to the light box (it grows with the cosine for g >= 0), or by
-its peak when the node's anisotropies differ. Compiled (numba), shared by the cut kernel and the tests
+its peak when the node's anisotropies differ; a light node's volume VPLs
+(OMNI points with a phase lobe) the same way about their axes' cone.
+Compiled (numba), shared by the cut kernel and the tests
 (core/tests/test_lightcuts.py checks the bounds against brute force).
 
 Every bound holds for every light position in the node's box and every
@@ -33,7 +35,7 @@ from ..jit import inline, jit
 from ..lights.points import DIRECTIONAL, ORIENTED
 from ..volume.media import phase_ratio
 from .arrays import (N_CENTRE, N_CLAMP, N_CONE_HALF, N_DIAGONAL, N_EMIT, N_FALLOFF, N_HALF,
-                     N_INTENSITY, N_KIND)
+                     N_INTENSITY, N_KIND, N_PHASE_LO)
 
 BIG = 1e30  # an unbounded factor (a gather point inside a light box)
 
@@ -107,6 +109,9 @@ def pair_bound(gt, a, lt, b):
     if kind == ORIENTED:  # directions from the lights to the gather points
         c = max_cosine(lt.cone_frame[b], -cx, -cy, -cz, hx, hy, hz)
         g *= widen(c, lt.node[b, N_CONE_HALF]) * lt.node[b, N_EMIT]
+    elif not directional and lt.node[b, N_EMIT] > 0.0:  # volume VPLs' phase lobes
+        c = widen(max_cosine(lt.cone_frame[b], -cx, -cy, -cz, hx, hy, hz), lt.node[b, N_CONE_HALF])
+        g *= phase_bound(c, lt.node[b, N_PHASE_LO], lt.node[b, N_EMIT])
     ir, ig, ib = lt.node[b, N_INTENSITY + 0], lt.node[b, N_INTENSITY + 1], lt.node[b, N_INTENSITY + 2]
     w = gt.weight[a]
     first = cos_n if gt.surface[a] > 0 else 0.0

@@ -8,7 +8,8 @@ with weight S_j albedo / pi and, for glossy points, the GGX terms s(1 - k)
 and s k with weights S_j F0 and S_j white (bsdf/microfacet.py). G is
 1 / max(d^2 + falloff_offset, min_distance2) for positional lights (times
 the emitter cosine and spread for ORIENTED points, the spot mask for
-spots) and 1 for DIRECTIONAL ones. At a volume point (GatherPoints.volume)
+spots; for an OMNI volume VPL its phase lobe, volume/media.phase_ratio
+about its axis) and 1 for DIRECTIONAL ones. At a volume point (GatherPoints.volume)
 the diffuse lobe's max(0, n . w_i) becomes the phase function's ratio to
 isotropic about its phase axis (volume/media.phase_ratio; the weight then
 holds S_j sigma_s T / (pdf 4 pi)) and the specular lobes are zero.
@@ -26,8 +27,8 @@ from ..bsdf.microfacet import lobe_terms
 from ..jit import inline, jit, vectorize
 from ..lights.points import DIRECTIONAL, NO_SPOT, ORIENTED
 from ..volume.media import phase_ratio
-from .arrays import (L_FALLOFF, L_KIND, L_MIN_D2, L_NORMAL, L_POSITION, L_SPOT_COS, L_SPOT_SMOOTH,
-                     L_SPREAD_NORM, L_SPREAD_TAN)
+from .arrays import (L_FALLOFF, L_KIND, L_MIN_D2, L_NORMAL, L_PHASE_G, L_POSITION, L_SPOT_COS,
+                     L_SPOT_SMOOTH, L_SPREAD_NORM, L_SPREAD_TAN)
 
 
 @inline
@@ -106,6 +107,10 @@ def pair_term(gp, j, lp, i, lobes, u):
     if kind == ORIENTED:
         f = max(-dot3(lp.point[i, L_NORMAL + 0], lp.point[i, L_NORMAL + 1], lp.point[i, L_NORMAL + 2], wx, wy, wz), 0.0)
         g *= f * spread_factor(f, lp.point[i, L_SPREAD_TAN], lp.point[i, L_SPREAD_NORM])
+    elif lp.point[i, L_PHASE_G] > 0.0:  # a volume VPL's lobe about its axis
+        c = -dot3(lp.point[i, L_NORMAL + 0], lp.point[i, L_NORMAL + 1], lp.point[i, L_NORMAL + 2],
+                  wx, wy, wz)
+        g *= phase_ratio(c, lp.point[i, L_PHASE_G])
     cos_half = lp.point[i, L_SPOT_COS]
     if cos_half > NO_SPOT:
         m = lp.spot_to_local[i]

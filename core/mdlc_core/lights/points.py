@@ -36,7 +36,12 @@ class LightPoints:
     min_distance2 (N,) m^2, the clamp of d^2 from below (VPLs, else 0);
     time (N,) the time instant a point exists at (-1: always): a pair
     only contributes when its gather point has that time; group (N,) the
-    light group (Scene.group_index) its light counts in (-1: none).
+    light group (Scene.group_index) its light counts in (-1: none);
+    phase_g (N,) for OMNI points of light scattered in a medium (volume
+    VPLs): the |anisotropy| of the Henyey-Greenstein lobe they emit
+    about `normal` (the direction the light travelled in, reversed for
+    backward scattering; the intensity is the isotropic part: the lobe
+    multiplies it by volume.media.phase_ratio), 0 for isotropic points.
     """
     kind: np.ndarray
     position: np.ndarray
@@ -52,6 +57,7 @@ class LightPoints:
     min_distance2: np.ndarray
     time: np.ndarray
     group: np.ndarray
+    phase_g: np.ndarray
 
     def __len__(self) -> int:
         return len(self.kind)
@@ -63,14 +69,14 @@ class LightPoints:
                                np.zeros((0, 3)), np.zeros(0), np.zeros(0), np.zeros(0),
                                np.zeros((0, 3, 3)), np.zeros(0), np.zeros(0),
                                np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int32),
-                               np.zeros(0, np.int32))
+                               np.zeros(0, np.int32), np.zeros(0))
         return LightPoints(*(np.concatenate([getattr(p, f) for p in parts])
                              for f in LightPoints.__dataclass_fields__))
 
 
 def make_points(kind, position, normal, intensity, source, light_to_world=None,
                 falloff_offset=0.0, spot=None, spread=None, min_distance2=0.0,
-                time=-1, group=-1) -> LightPoints:
+                time=-1, group=-1, phase_g=0.0) -> LightPoints:
     """LightPoints of one kind at `position` (N, 3); normal and intensity are
     per point or shared; spot = (cos_half, smooth) with light_to_world's
     linear part as the cone frame; spread = (tan_half, norm)."""
@@ -90,5 +96,6 @@ def make_points(kind, position, normal, intensity, source, light_to_world=None,
         spread_tan=np.full(n, tan_h), spread_norm=np.full(n, norm),
         source=np.full(n, source, np.int64), min_distance2=np.full(n, float(min_distance2)),
         time=np.broadcast_to(np.asarray(time, np.int32), (n,)).copy(),
-        group=np.broadcast_to(np.asarray(group, np.int32), (n,)).copy())
+        group=np.broadcast_to(np.asarray(group, np.int32), (n,)).copy(),
+        phase_g=np.broadcast_to(np.asarray(phase_g, np.float64), (n,)).copy())
 

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..sampling import rng
 from ..scene import LUMINANCE
-from .points import DIRECTIONAL, KINDS, ORIENTED, LightPoints
+from .points import DIRECTIONAL, KINDS, OMNI, ORIENTED, LightPoints
 
 WINDOW = 8  # agglomerative: neighbours searched on each side in Morton order
 
@@ -39,9 +39,11 @@ class LightTree:
     """Flat node arrays (N nodes, M = number of light points leaves first).
 
     lo, hi (N, 3) box; intensity (N, 3) summed RGB; lum (N,) its luminance;
-    axis (N, 3), half (N,) emission cone (radians, pi = every direction);
-    emit_max (N,) bound on the emission factor along the axis (1 without
-    spread); falloff_min, clamp_min (N,) m^2, the smallest falloff offset and
+    axis (N, 3), half (N,) emission cone (radians, pi = every direction;
+    for OMNI nodes the cone of their phase lobes' axes, pi with isotropic
+    points); emit_max (N,) bound on the emission factor along the axis (1
+    without spread; OMNI: the largest phase |g|, 0 for isotropic points)
+    and phase_lo (N,) the smallest phase |g| of OMNI nodes; falloff_min, clamp_min (N,) m^2, the smallest falloff offset and
     d^2 clamp of its lights; kind (N,); left, right (N,) children or -1;
     rep (R, N) representative light points, one row per set; roots: one node
     per kind (and, for light points that exist at one time instant only, per
@@ -63,6 +65,7 @@ class LightTree:
     rep: np.ndarray
     roots: np.ndarray
     root_time: np.ndarray
+    phase_lo: np.ndarray
 
     def __len__(self) -> int:
         return len(self.lum)
@@ -128,14 +131,19 @@ class _Builder:
         self.lum = np.zeros(capacity)
         self.lum[:m] = lights.intensity @ LUMINANCE
         oriented = lights.kind == ORIENTED
+        lobe = (lights.kind == OMNI) & (lights.phase_g > 0)  # volume VPLs' phase lobes
         self.axis = np.zeros((capacity, 3))
-        self.axis[:m] = np.where(oriented[:, None], lights.normal, [0.0, 0.0, 1.0])
+        self.axis[:m] = np.where((oriented | lobe)[:, None], lights.normal, [0.0, 0.0, 1.0])
         self.half = np.full(capacity, np.pi)
-        self.half[:m] = np.where(oriented, 0.0, np.pi)
+        self.half[:m] = np.where(oriented | lobe, 0.0, np.pi)
         self.emit_max = np.ones(capacity)
         spread = np.isfinite(lights.spread_tan)
         self.emit_max[:m] = np.where(spread, np.where(spread, lights.spread_tan, 0.0)
                                      * lights.spread_norm, 1.0)
+        omni = lights.kind == OMNI
+        self.emit_max[:m] = np.where(omni, lights.phase_g, self.emit_max[:m])
+        self.phase_lo = np.zeros(capacity)
+        self.phase_lo[:m] = np.where(omni, lights.phase_g, 0.0)
         self.falloff_min = np.zeros(capacity)
         self.falloff_min[:m] = np.where(directional, 0.0, lights.falloff_offset)
         self.clamp_min = np.zeros(capacity)
@@ -159,6 +167,7 @@ class _Builder:
         self.axis[idx], self.half[idx] = merge_cones(self.axis[a], self.half[a],
                                                      self.axis[b], self.half[b])
         self.emit_max[idx] = np.maximum(self.emit_max[a], self.emit_max[b])
+        self.phase_lo[idx] = np.minimum(self.phase_lo[a], self.phase_lo[b])
         self.falloff_min[idx] = np.minimum(self.falloff_min[a], self.falloff_min[b])
         self.clamp_min[idx] = np.minimum(self.clamp_min[a], self.clamp_min[b])
         self.kind[idx] = self.kind[a]
@@ -173,7 +182,8 @@ class _Builder:
         return LightTree(self.lo[:n], self.hi[:n], self.intensity[:n], self.lum[:n],
                          self.axis[:n], self.half[:n], self.emit_max[:n], self.falloff_min[:n],
                          self.clamp_min[:n], self.kind[:n], self.left[:n], self.right[:n], self.rep[:, :n],
-                         np.array(roots, np.int64), np.array(root_time, np.int32))
+                         np.array(roots, np.int64), np.array(root_time, np.int32),
+                         self.phase_lo[:n])
 
 
 def _build_morton(b: _Builder, nodes: np.ndarray, c2: float, gen) -> int:

@@ -9,8 +9,9 @@ Phi rho cos / pi). Paths continue in cosine-weighted directions up to
 `bounces` hits, with Russian roulette on the albedo after the first.
 Gather points shade VPLs like any light, so VPLs at hit k carry light that
 has bounced k times off diffuse surfaces: Cycles' diffuse bounces = k.
-In media, segments may scatter instead and leave volume VPLs (OMNI), each
-scattering counting as a bounce (volume/paths.py).
+In media, segments may scatter instead and leave volume VPLs (OMNI points
+with the medium's Henyey-Greenstein lobe about the light's direction),
+each scattering counting as a bounce (volume/paths.py).
 
 Emission per light kind: OMNI points uniformly over the sphere, or over a
 spot's cone (weighted by the spot mask), ORIENTED points cosine-weighted about their normal
@@ -127,15 +128,17 @@ def _scattered(fate, sc, origin, direction, flux, group, time, still, tracer, ti
         seg = np.nonzero(t_still)[0]
         reach = np.linalg.norm(position[seg] - origin[sc][seg], axis=1)
         t_still[seg] = ~tracer.light_blocked_by_moving(origin[sc][seg], direction[sc][seg], reach)
-    intensity = flux_s / (4.0 * np.pi)
+    intensity = flux_s / (4.0 * np.pi)  # the isotropic part; the lobe is phase_ratio
+    g = fate.anisotropy[sc]
+    axis = np.where((g >= 0)[:, None], direction[sc], -direction[sc])
     keep = intensity @ LUMINANCE > 0
     at = -1
     if time is not None:
         at = np.where(t_still, -1, time[sc])[keep]
         intensity[t_still] /= time_instants
-    out.append(make_points(OMNI, position[keep], np.zeros((int(keep.sum()), 3)),
-                           intensity[keep], VPL_SOURCE, min_distance2=clamp2, time=at,
-                           group=group[sc][keep]))
+    out.append(make_points(OMNI, position[keep], axis[keep], intensity[keep], VPL_SOURCE,
+                           min_distance2=clamp2, time=at, group=group[sc][keep],
+                           phase_g=np.abs(g)[keep]))
     if not more:
         return None
     survive = np.clip(fate.scatter_factor[sc].max(axis=1), 0.0, 1.0)

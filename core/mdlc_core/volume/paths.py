@@ -2,9 +2,8 @@
 segment of a light path either scatters in the media it crosses or
 reaches the surface at its end, chosen with the probability of scattering
 before it, P = 1 - exp(-mean optical depth); a scattering path leaves a
-volume VPL there (an OMNI light point of intensity Phi_s / (4 pi), the
-isotropic part of the phase function: anisotropic media are lit by it as
-if they scattered isotropically, a bias of their indirect light only)
+volume VPL there (an OMNI light point of intensity Phi_s / (4 pi) times
+the phase function's lobe about the path's direction, LightPoints.phase_g)
 and continues in a direction drawn from the Henyey-Greenstein phase
 function; a path reaching the surface carries Phi T / (1 - P).
 """
