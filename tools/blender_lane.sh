@@ -56,6 +56,7 @@ python "$REPO/tools/lane_compare.py" "$ROOT$LANE/out/frame_0001.exr" $W $H 2>&1 
 in_root blender -b --python "$LANE/lane_checks.py" -- panels 2>&1 | grep -E "panels accept|MISSING"
 in_root blender -b --python "$LANE/lane_checks.py" -- motion "$LANE/out" 2>&1 | grep "motion blur"
 in_root blender -b --python "$LANE/lane_checks.py" -- denoise 2>&1 | grep "denoise:"
+in_root blender -b --python "$LANE/lane_checks.py" -- volume 2>&1 | grep "volume:"
 for case in no_camera nothing; do
     in_root blender -b --python "$LANE/lane_checks.py" -- "$case" "$LANE/$case.blend" > /dev/null
     set +e

@@ -112,6 +112,47 @@ def denoise() -> int:
                  else not last.get("denoised") and warned) else 1
 
 
+def volume() -> int:
+    """Render the startup scene inside a box of Principled Volume fog (a
+    material with a volume and no surface) in a real Blender: the fog must
+    brighten the background (light scattered towards the camera), finite,
+    without an error; Volume Direct holds that light."""
+    import numpy as np
+    engine = extension_module("engine")
+    scene = bpy.context.scene
+    scene.render.engine = "MDLC"
+    scene.render.resolution_x, scene.render.resolution_y = 48, 27
+    scene.render.resolution_percentage = 100
+    scene.mdlc.eye_samples, scene.mdlc.indirect_paths = 4, 0
+    bpy.ops.mesh.primitive_cube_add(size=12.0)
+    fog = bpy.data.materials.new("Fog")
+    fog.use_nodes = True
+    nodes = fog.node_tree.nodes
+    out = next(n for n in nodes if n.type == "OUTPUT_MATERIAL")
+    for link in list(out.inputs["Surface"].links):
+        fog.node_tree.links.remove(link)
+    vol = nodes.new("ShaderNodeVolumePrincipled")
+    vol.inputs["Density"].default_value = 0.1
+    fog.node_tree.links.new(vol.outputs[0], out.inputs["Volume"])
+    bpy.context.object.data.materials.append(fog)
+    bpy.ops.render.render()
+    last = engine.last_render
+    stats = last["stats"]
+    ok = not last["error"] and stats is not None and not stats.nonfinite
+    corner = None
+    if ok:
+        result = bpy.data.images["Render Result"]
+        path = bpy.app.tempdir + "volume.exr"
+        scene.render.image_settings.file_format = "OPEN_EXR"
+        result.save_render(filepath=path)
+        image = bpy.data.images.load(path)
+        pixels = np.array(image.pixels[:]).reshape(27, 48, 4)
+        corner = float(pixels[-3:, :3, :3].mean())  # top left: fog in front of the sky
+    print(f"volume: error {last['error']}, gather points per pixel "
+          f"{stats.gather_points / max(1, stats.pixels) if stats else 0:.1f}, sky corner {corner}")
+    return 0 if ok and corner is not None and corner > 0 else 1
+
+
 if __name__ == "__main__":
     args = sys.argv[sys.argv.index("--") + 1:]
     if args[0] == "panels":
@@ -120,6 +161,8 @@ if __name__ == "__main__":
         code = motion(args[1])
     elif args[0] == "denoise":
         code = denoise()
+    elif args[0] == "volume":
+        code = volume()
     else:
         code = save_without(args[0], args[1])
     sys.exit(code)
