@@ -200,9 +200,7 @@ def test_smoke_grid_matches_cycles(tmp_path):
     core, _, report = export_scene(bpy.context.evaluated_depsgraph_get())
     grid = next(m for m in core.media if m.density is not None)
     assert grid.density.values.shape == (24, 24, 24) and not report.warnings, report.warnings
-    # With many lights a pixel's cut grows with its gather points: fewer eye
-    # samples keep the test quick.
-    ours = harness.render_mdlc(scene, eye_samples=32 if area_lights else 64, volume_samples=16)["Combined"]
+    ours = harness.render_mdlc(scene, eye_samples=64, volume_samples=16)["Combined"]
     ref = harness.render_cycles(scene, 1024)["Combined"]
     err = harness.relative_error(ours, ref, edge_contrast=4.0)
     ratio = ours[..., :3].sum() / ref[..., :3].sum()

@@ -26,7 +26,6 @@ class MediaTracer:
 
     def __init__(self, media: MediaTable, tracer: Tracer, geometry: Geometry):
         self.media = media
-        self.tracer = tracer
         self._boundaries = walk.Boundaries(
             embree._INTERSECT, *tracer.boundary_arrays(),
             np.ascontiguousarray(geometry.vertices, np.float32),
