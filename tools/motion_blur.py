@@ -35,6 +35,7 @@ import bpy  # noqa: E402
 import harness  # noqa: E402
 import motion_scenes  # noqa: E402
 import provenance  # noqa: E402
+from pictures import comparison_strips  # noqa: E402
 import reference_cache  # noqa: E402
 from addon.engine import last_render  # noqa: E402
 
@@ -118,21 +119,6 @@ def converge(name, build, res, samples):
                 err_region_cycles=harness.region_error(theirs, ref, region))
 
 
-def picture(rows, path):
-    """Per scene: Cycles reference, MDLC, Cycles at MDLC's samples (display
-    is a plain sRGB curve of RGB / the reference's 99th percentile)."""
-    from PIL import Image
-    strips = []
-    for r in rows:
-        ref = r["images"][0]
-        scale = max(np.quantile(ref[..., :3], 0.99), 1e-6)
-        tiles = [np.clip(img[..., :3] / scale, 0, 1) ** (1 / 2.2) for img in r["images"]]
-        gap = np.ones((ref.shape[0], 2, 3))
-        strips.append(np.concatenate([tiles[0], gap, tiles[1], gap, tiles[2]], axis=1)[::-1])
-        strips.append(np.ones((2, strips[-1].shape[1], 3)))
-    Image.fromarray((np.concatenate(strips[:-1]) * 255).astype(np.uint8)).save(path)
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--size", type=int, nargs=2, default=(160, 90), help="pixels")
@@ -148,7 +134,9 @@ def main(argv=None):
                      args.converge_samples) for name in shared]
     images = os.path.join(REPO, "docs", "images")
     os.makedirs(images, exist_ok=True)
-    picture([r for r in rows if r["err_region"] is not None], os.path.join(images, "motion_blur.png"))
+    # Cycles reference, MDLC, Cycles at MDLC's samples, per scene with motion.
+    comparison_strips([r["images"] for r in rows if r["err_region"] is not None],
+                      os.path.join(images, "motion_blur.png"))
     instants = harness.addon_defaults()["motion_instants"]
 
     def pct(v):

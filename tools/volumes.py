@@ -34,6 +34,7 @@ import numpy as np  # noqa: E402
 import bpy  # noqa: E402
 import harness  # noqa: E402
 import provenance  # noqa: E402
+from pictures import comparison_strips  # noqa: E402
 import reference_cache  # noqa: E402
 import test_volume_cycles as scenes  # noqa: E402
 from addon.engine import last_render  # noqa: E402
@@ -126,21 +127,6 @@ def cost_ladder():
     return rows
 
 
-def picture(rows, path):
-    """Per scene: Cycles reference, MDLC (defaults), Cycles at 256 samples
-    (display: sRGB curve of RGB / the reference's 99th percentile)."""
-    from PIL import Image
-    strips = []
-    for r in rows:
-        ref = r["images"][0]
-        scale = max(np.quantile(ref[..., :3], 0.99), 1e-6)
-        tiles = [np.clip(img[..., :3] / scale, 0, 1) ** (1 / 2.2) for img in r["images"]]
-        gap = np.ones((ref.shape[0], 2, 3))
-        strips.append(np.concatenate([tiles[0], gap, tiles[1], gap, tiles[2]], axis=1)[::-1])
-        strips.append(np.ones((2, strips[-1].shape[1], 3)))
-    Image.fromarray((np.concatenate(strips[:-1]) * 255).astype(np.uint8)).save(path)
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--size", type=int, nargs=2, default=(160, 90), help="pixels")
@@ -150,7 +136,8 @@ def main(argv=None):
     ladder = cost_ladder()
     images = os.path.join(REPO, "docs", "images")
     os.makedirs(images, exist_ok=True)
-    picture(rows, os.path.join(images, "volumes.png"))
+    # Cycles reference, MDLC at its defaults, Cycles at 256 samples, per scene.
+    comparison_strips([r["images"] for r in rows], os.path.join(images, "volumes.png"))
     defaults = harness.addon_defaults()
 
     def pct(v):

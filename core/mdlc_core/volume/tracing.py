@@ -20,6 +20,14 @@ from . import walk
 from .media import MediaTable
 
 
+def _rays(o, d, tmax, time):
+    """Rays as the walks take them: float32 origins and directions, float64
+    tmax, int32 time instants (0 without)."""
+    return (np.ascontiguousarray(o, np.float32), np.ascontiguousarray(d, np.float32),
+            np.ascontiguousarray(tmax, np.float64),
+            np.ascontiguousarray(time if time is not None else np.zeros(len(o)), np.int32))
+
+
 class MediaTracer:
     """A MediaTable with the tracer's boundary scenes. Counts the rays it
     walks (shadow_rays, eye_rays) and the thread seconds (`seconds`)."""
@@ -49,9 +57,7 @@ class MediaTracer:
         out = np.zeros((n, 3))
         if n == 0:
             return out
-        o32, d32 = np.ascontiguousarray(o, np.float32), np.ascontiguousarray(d, np.float32)
-        t = np.ascontiguousarray(tmax, np.float64)
-        when = np.ascontiguousarray(time if time is not None else np.zeros(n), np.int32)
+        o32, d32, t, when = _rays(o, d, tmax, time)
         occ = np.ascontiguousarray(occluded, np.bool_)
 
         def run(a, b):
@@ -76,9 +82,7 @@ class MediaTracer:
         dist, weight, phase_g = np.full((n, k), np.inf), np.zeros((n, k, 3)), np.zeros((n, k))
         if n == 0:
             return through, emitted, dist, weight, phase_g
-        o32, d32 = np.ascontiguousarray(o, np.float32), np.ascontiguousarray(d, np.float32)
-        t = np.ascontiguousarray(tmax, np.float64)
-        when = np.ascontiguousarray(time if time is not None else np.zeros(n), np.int32)
+        o32, d32, t, when = _rays(o, d, tmax, time)
         u_k = np.ascontiguousarray(samples, np.float64)
 
         def run(a, b):
