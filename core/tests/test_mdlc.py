@@ -46,6 +46,33 @@ def test_gather_tree_partitions_each_group(glossy):
                 inner += [tree.left[node], tree.right[node]]
 
 
+def test_gather_representatives_follow_strength():
+    """A node keeps its children's representatives in proportion to their
+    luminance: over 2,000 two-point trees x 16 sets, the brighter point
+    (strength 3 to 1) represents the root 75% of the time, within 1.5%."""
+    points = random_points(4000, False)
+    points.coefficient[:] = np.where(np.arange(4000)[:, None, None] % 2 == 0, 1.0, 3.0)
+    tree = build_gather_trees(points, np.arange(4000) // 2, 2000, scale=1.0)
+    bright = tree.rep[:, tree.roots] % 2 == 1
+    assert abs(bright.mean() - 0.75) < 0.015
+
+
+def test_gather_tree_splits_surface_from_volume_points():
+    """A tree's root separates surface points from volume points when its
+    two subtrees can hold them apart: 24 points pad to 32 leaves, 16 a
+    side, so 10 surface points and 14 volume points split by kind, and 4
+    and 20 cannot (each child then holds both kinds or one child both)."""
+    for surfaces, apart in ((10, True), (4, False)):
+        points = random_points(24, False)
+        points.volume = np.arange(24) >= surfaces
+        points.phase_g = np.zeros(24)
+        tree = build_gather_trees(points, np.zeros(24, np.int64), 1, scale=1.0)
+        root = tree.roots[0]
+        kinds = [set(points.volume[leaves_under(tree, c)])
+                 for c in (tree.left[root], tree.right[root])]
+        assert all(len(k) == 1 for k in kinds) == apart
+
+
 def dof_scene(count, width, height, radius=0.15):
     sc = many_lights_scene(count, width, height)
     sc.camera.aperture_radius = radius
