@@ -131,17 +131,10 @@ def test_unrendered_features_are_reported(scene):
     from addon.engine import last_render
     scene.camera.data.type = "ORTHO"
     scene.camera.data.dof.use_dof = True
-    mat = bpy.data.objects["Cube"].active_material
-    nodes = mat.node_tree.nodes
-    vol = nodes.new("ShaderNodeVolumePrincipled")
-    vol.inputs["Blackbody Intensity"].default_value = 1.0
-    out = next(n for n in nodes if n.type == "OUTPUT_MATERIAL")
-    mat.node_tree.links.new(vol.outputs[0], out.inputs["Volume"])
     bpy.data.objects["Cube"].shadow_terminator_shading_offset = 0.2
     harness.render_mdlc(scene, eye_samples=1)
     said = " ".join(last_render["warnings"])
     assert "depth of field of orthographic" in said
-    assert "blackbody emission is not rendered" in said
     assert "Shading Offset is not rendered by MDLC (objects Cube)" in said
 
 

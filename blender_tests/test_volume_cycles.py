@@ -153,9 +153,44 @@ def test_light_shaft_in_fog_matches_cycles(world_fog, anisotropy, area_lights):
     assert abs(share / ref_share - 1) < 0.05
 
 
-def write_smoke_vdb(path, n=24, seed=0):
+@pytest.mark.parametrize("kelvin", [1500.0, 5000.0])
+def test_blackbody_volume_matches_cycles(kelvin):
+    """A box of absorbing gas glowing by Principled Volume blackbody
+    emission (intensity 1, a tint) in place of the cube, lifted off the
+    floor it lights (a face on the floor would make a coplanar tie), the
+    factory light off: against Cycles at 512 samples, the colour (energy
+    per channel; at 1500 K blue is 0 in both) within 3%, the channels'
+    ratios to each other within 0.3% (the hue: the same paths carry all
+    three), and the mean relative error away from edges within 8%."""
+    scene = harness.factory_scene(RES)
+    harness.diffuse_materials()
+    harness.add_floor(0.5, size=12.0)
+    bpy.data.objects["Light"].hide_render = True
+    gas = volume_material("Gas", Density=0.5, Color=(0.0, 0.0, 0.0, 1),
+                          **{"Blackbody Intensity": 1.0, "Temperature": kelvin,
+                             "Blackbody Tint": (1.0, 0.8, 0.6, 1.0)})
+    bpy.data.objects["Cube"].data.materials[0] = gas
+    bpy.data.objects["Cube"].location.z = 0.25
+    core, _, report = export_scene(bpy.context.evaluated_depsgraph_get())
+    assert not volume_warnings(report), report.warnings
+    ours = harness.render_mdlc(scene, eye_samples=16)["Combined"]
+    ref = harness.render_cycles(scene, 512)["Combined"]
+    err = harness.relative_error(ours, ref, edge_contrast=4.0)
+    ours_rgb, ref_rgb = ours[..., :3].sum(axis=(0, 1)), ref[..., :3].sum(axis=(0, 1))
+    lit = ref_rgb > 1e-6 * ref_rgb.max()
+    colour = ours_rgb[lit] / ref_rgb[lit]
+    print(f"\nblackbody {kelvin:.0f} K: error {100 * err:.2f}%, energy per lit channel "
+          f"{np.round(colour, 4)}")
+    assert np.all(np.abs(colour - 1) < 0.03)
+    assert np.ptp(colour) < 0.003 * colour.mean()
+    assert np.all(ours_rgb[~lit] <= 1e-6 * ours_rgb.max())
+    assert err < 0.08
+
+
+def write_smoke_vdb(path, n=24, seed=0, temperature=False):
     """A smoke-like float grid 'density' (Gaussian puffs, peak 1) of n^3
-    voxels of 1/n m, written with Blender's OpenVDB module."""
+    voxels of 1/n m, written with Blender's OpenVDB module (and with
+    `temperature` a grid 'temperature' of the same values)."""
     from addon.export.volume_object import _openvdb
     vdb = _openvdb()
     rng = np.random.default_rng(seed)
@@ -169,7 +204,12 @@ def write_smoke_vdb(path, n=24, seed=0):
     grid.copyFromArray((d / d.max()).astype(np.float32))
     grid.name = "density"
     grid.transform = vdb.createLinearTransform(voxelSize=1.0 / n)
-    vdb.write(path, grids=[grid])
+    grids = [grid]
+    if temperature:
+        hot = grid.deepCopy()
+        hot.name = "temperature"
+        grids.append(hot)
+    vdb.write(path, grids=grids)
 
 
 def smoke_scene(path):
@@ -215,6 +255,24 @@ def test_smoke_grid_matches_cycles(tmp_path):
     print(f"\nsmoke grid: error {100 * err:.2f}%, energy {ratio:.4f}")
     assert err < 0.08
     assert abs(ratio - 1) < 0.03
+
+
+def test_temperature_grid_is_warned_about(tmp_path):
+    """Cycles scales the blackbody temperature by a Volume object's
+    temperature grid, MDLC does not: a warning says so, and the smoke still
+    glows (finite, brighter than without blackbody)."""
+    from addon.engine import last_render
+    path = str(tmp_path / "fire.vdb")
+    write_smoke_vdb(path, temperature=True)
+    scene = smoke_scene(path)
+    bpy.data.objects["Light"].hide_render = True
+    node = next(n for n in bpy.data.materials["SmokeMaterial"].node_tree.nodes
+                if n.type == "PRINCIPLED_VOLUME")
+    node.inputs["Blackbody Intensity"].default_value = 1.0
+    out = harness.render_mdlc(scene, eye_samples=1)["Combined"]
+    said = " ".join(last_render["warnings"])
+    assert "scales the blackbody temperature by its 'temperature' grid" in said
+    assert np.isfinite(out).all() and out[..., :3].max() > 0
 
 
 def test_missing_vdb_is_warned_about(tmp_path):

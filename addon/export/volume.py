@@ -3,7 +3,8 @@ Volume output holds, as Cycles' SVM reads it (kernel/svm/closure.h).
 
 - Principled Volume: sigma_s = Density x Color; sigma_a = Density x
   max(1 - Color, 0) x max(1 - sqrt(Absorption Color), 0); Henyey-Greenstein
-  Anisotropy; emission Emission Strength x Emission Color.
+  Anisotropy; emission Emission Strength x Emission Color plus blackbody
+  emission at the Temperature input (export/blackbody.py).
 - Volume Scatter: sigma_s = Density x Color, Anisotropy (the
   Henyey-Greenstein phase function only); Volume Absorption: sigma_a =
   Density x (1 - Color); Emission: Strength x Color emitted per metre.
@@ -20,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 from mdlc_core.scene import LUMINANCE, Medium
 
+from .blackbody import volume_blackbody
 from .report import Report
 
 _SHADERS = ("PRINCIPLED_VOLUME", "VOLUME_SCATTER", "VOLUME_ABSORPTION", "EMISSION",
@@ -135,5 +137,7 @@ def _walk(owner, node, weight, parts: _Parts, report, depth):
               * np.maximum(1.0 - absorption_color, 0.0), g=g)
     parts.add(weight, emission=np.maximum(value("Emission Color"), 0.0)
               * max(value("Emission Strength"), 0.0))
-    if value("Blackbody Intensity") > 0:
-        report.warn(f"{owner}: Principled Volume blackbody emission is not rendered by MDLC yet")
+    blackbody = value("Blackbody Intensity")
+    if blackbody > 0:
+        parts.add(weight, emission=volume_blackbody(value("Temperature", 1000.0), blackbody,
+                                                    value("Blackbody Tint", np.ones(3))))

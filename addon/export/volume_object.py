@@ -8,7 +8,9 @@ OpenVDB Python module Blender ships (`openvdb` from 4.4, `pyopenvdb`
 before). The grid is the one the material's Principled Volume names as
 Density Attribute ("density" by default; else the first float grid); its
 medium is the material's volume (per unit density) times the grid, in the
-object's transform. What cannot be read is warned about and the object
+object's transform. Emission scales with density too (Cycles emits it
+evenly over the grid's active voxels), and a temperature grid is not read
+(warned): blackbody emission takes the Temperature input alone. What cannot be read is warned about and the object
 is left out (rendered as empty space).
 """
 from __future__ import annotations
@@ -44,15 +46,16 @@ def _openvdb():
     return None
 
 
-def _density_name(mat) -> str:
-    """The grid the material's Principled Volume reads as density."""
+def _principled(mat):
+    """The material's first Principled Volume node, or None."""
     tree = mat.node_tree if mat is not None and mat.use_nodes else None
-    for node in tree.nodes if tree is not None else ():
-        if node.type == "PRINCIPLED_VOLUME":
-            attr = node.inputs.get("Density Attribute")
-            if attr is not None and attr.default_value:
-                return str(attr.default_value)
-    return "density"
+    return next((n for n in tree.nodes if n.type == "PRINCIPLED_VOLUME"), None) if tree else None
+
+
+def _attribute(node, socket: str, default: str) -> str:
+    """The grid name a Principled Volume's attribute socket holds."""
+    attr = node.inputs.get(socket) if node is not None else None
+    return str(attr.default_value) if attr is not None and attr.default_value else default
 
 
 def _index_to_world(transform, origin) -> np.ndarray:
@@ -69,9 +72,9 @@ def _index_to_world(transform, origin) -> np.ndarray:
 
 
 def read_density(path: str, name: str, report: Report, owner: str):
-    """(values (nx, ny, nz) float32, index_to_world (4, 4)) of the float
-    grid `name` of an OpenVDB file (else its first float grid), or None
-    with a warning."""
+    """(values (nx, ny, nz) float32, index_to_world (4, 4), the names of
+    all the file's grids) of the float grid `name` of an OpenVDB file (else
+    its first float grid), or None with a warning."""
     vdb = _openvdb()
     if vdb is None:
         report.warn(f"{owner}: this Blender has no OpenVDB Python module; the volume is "
@@ -103,7 +106,7 @@ def read_density(path: str, name: str, report: Report, owner: str):
         return None
     values = np.zeros(shape, np.float32)
     grid.copyToArray(values, ijk=tuple(int(c) for c in lo))
-    return values, _index_to_world(grid.transform, lo)
+    return values, _index_to_world(grid.transform, lo), {g.name for g in grids}
 
 
 def export_volume_object(ob, matrix_world, materials, report: Report) -> Medium | None:
@@ -118,10 +121,18 @@ def export_volume_object(ob, matrix_world, materials, report: Report) -> Medium 
         report.warn(f"{owner}: it has no material with a volume; it is not rendered")
         return None
     path = getattr(data.grids, "frame_filepath", "") or data.filepath
-    read = read_density(bpy.path.abspath(path), _density_name(mat), report, owner)
+    principled = _principled(mat)
+    read = read_density(bpy.path.abspath(path), _attribute(principled, "Density Attribute",
+                                                           "density"), report, owner)
     if read is None:
         return None
-    values, index_to_world = read
+    values, index_to_world, names = read
+    temperature = _attribute(principled, "Temperature Attribute", "temperature")
+    blackbody = principled.inputs.get("Blackbody Intensity") if principled else None
+    if blackbody is not None and blackbody.default_value > 0 and temperature in names:
+        report.warn(f"{owner}: Cycles scales the blackbody temperature by its "
+                    f"{temperature!r} grid; MDLC uses the Temperature input alone (glowing "
+                    "in proportion to density)")
     to_world = np.asarray(matrix_world, np.float64) @ index_to_world
     if not np.isfinite(to_world).all() or abs(np.linalg.det(to_world[:3, :3])) < 1e-30:
         report.warn(f"{owner}: its transform is degenerate; it is not rendered")
