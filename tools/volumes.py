@@ -132,8 +132,8 @@ def main(argv=None):
     ap.add_argument("--size", type=int, nargs=2, default=(160, 90), help="pixels")
     args = ap.parse_args(argv)
     res = tuple(args.size)
+    ladder = cost_ladder()  # first: before Blender's render threads exist in the process
     rows = [measure(name, build, res) for name, build in SCENES.items()]
-    ladder = cost_ladder()
     images = os.path.join(REPO, "docs", "images")
     os.makedirs(images, exist_ok=True)
     # Cycles reference, MDLC at its defaults, Cycles at 256 samples, per scene.
