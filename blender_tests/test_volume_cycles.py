@@ -257,6 +257,42 @@ def test_smoke_grid_matches_cycles(tmp_path):
     assert abs(ratio - 1) < 0.03
 
 
+@pytest.mark.parametrize("space", ["WORLD", "OBJECT"])
+def test_glowing_grid_matches_cycles(tmp_path, space):
+    """A Volume object's emission does not scale with its density (and in
+    Render > Space: Object, emission per metre shrinks with the object's
+    scale as density does): a grid of uniform density 0.5 glowing by
+    Emission Strength 2, thin (Principled Density 0.02), seen alone (the
+    floor and the factory light off: Cycles finds volume emission by
+    chance only, its floor is noisy), against Cycles at 512 samples:
+    energy within 5%, error away from edges within 8%."""
+    from addon.export.volume_object import _openvdb
+    vdb = _openvdb()
+    grid = vdb.FloatGrid()
+    grid.copyFromArray(np.full((24, 24, 24), 0.5, np.float32))
+    grid.name = "density"
+    grid.transform = vdb.createLinearTransform(voxelSize=1.0 / 24)
+    path = str(tmp_path / "glow.vdb")
+    vdb.write(path, grids=[grid])
+    scene = smoke_scene(path)
+    bpy.data.objects["Light"].hide_render = True
+    bpy.data.volumes["Smoke"].render.space = space
+    for ob in scene.objects:
+        ob.hide_render = ob.type == "MESH"
+    node = next(n for n in bpy.data.materials["SmokeMaterial"].node_tree.nodes
+                if n.type == "PRINCIPLED_VOLUME")
+    node.inputs["Density"].default_value = 0.02
+    node.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+    node.inputs["Emission Strength"].default_value = 2.0
+    ours = harness.render_mdlc(scene, eye_samples=16)["Combined"]
+    ref = harness.render_cycles(scene, 512)["Combined"]
+    err = harness.relative_error(ours, ref, edge_contrast=4.0)
+    ratio = ours[..., :3].sum() / ref[..., :3].sum()
+    print(f"\nglowing grid, {space} space: error {100 * err:.2f}%, energy {ratio:.4f}")
+    assert abs(ratio - 1) < 0.05
+    assert err < 0.08
+
+
 def test_temperature_grid_is_warned_about(tmp_path):
     """Cycles scales the blackbody temperature by a Volume object's
     temperature grid, MDLC does not: a warning says so, and the smoke still

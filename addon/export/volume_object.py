@@ -8,9 +8,12 @@ OpenVDB Python module Blender ships (`openvdb` from 4.4, `pyopenvdb`
 before). The grid is the one the material's Principled Volume names as
 Density Attribute ("density" by default; else the first float grid); its
 medium is the material's volume (per unit density) times the grid, in the
-object's transform. Emission scales with density too (Cycles emits it
-evenly over the grid's active voxels), and a temperature grid is not read
-(warned): blackbody emission takes the Temperature input alone. What cannot be read is warned about and the object
+object's transform. Its emission does not scale with density: as in
+Cycles, it is even over the grid's voxels (MDLC: those of density above
+0 in the box of the active ones; Cycles emits over its volume mesh, a
+padded hull of the active voxels, so a sparse grid glows less in MDLC).
+A temperature grid is not read (warned): blackbody emission takes the
+Temperature input alone. What cannot be read is warned about and the object
 is left out (rendered as empty space).
 """
 from __future__ import annotations
@@ -60,11 +63,15 @@ def _attribute(node, socket: str, default: str) -> str:
 
 def _index_to_world(transform, origin) -> np.ndarray:
     """The affine map (4, 4) from the array's index coordinates (voxel
-    origin at `origin`, OpenVDB ijk) to the file's world space."""
-    p0 = np.array(transform.indexToWorld(tuple(float(c) for c in origin)), np.float64)
+    origin at `origin`, OpenVDB ijk) to the file's world space, with
+    voxel ijk centred on OpenVDB's index ijk + 1/2 as Cycles samples it
+    (its dense texture of the active box spans the box's index corners,
+    image_vdb.cpp)."""
+    corner = np.asarray(origin, np.float64) + 0.5
+    p0 = np.array(transform.indexToWorld(tuple(corner)), np.float64)
     m = np.eye(4)
     for axis in range(3):
-        step = np.array(origin, np.float64)
+        step = corner.copy()
         step[axis] += 1.0
         m[:3, axis] = np.array(transform.indexToWorld(tuple(step)), np.float64) - p0
     m[:3, 3] = p0
@@ -132,7 +139,7 @@ def export_volume_object(ob, matrix_world, materials, report: Report) -> Medium 
     if blackbody is not None and blackbody.default_value > 0 and temperature in names:
         report.warn(f"{owner}: Cycles scales the blackbody temperature by its "
                     f"{temperature!r} grid; MDLC uses the Temperature input alone (glowing "
-                    "in proportion to density)")
+                    "evenly)")
     to_world = np.asarray(matrix_world, np.float64) @ index_to_world
     if not np.isfinite(to_world).all() or abs(np.linalg.det(to_world[:3, :3])) < 1e-30:
         report.warn(f"{owner}: its transform is degenerate; it is not rendered")
@@ -141,12 +148,14 @@ def export_volume_object(ob, matrix_world, materials, report: Report) -> Medium 
     scale = 1.0
     if getattr(data.render, "space", "OBJECT") == "OBJECT":
         # Render > Space: Object keeps the look whatever the object's scale:
-        # density per metre shrinks as the object grows.
+        # density and emission per metre shrink as the object grows.
         lengths = np.linalg.norm(np.asarray(matrix_world, np.float64)[:3, :3], axis=0)
         scale = 1.0 / max(float(lengths.mean()), 1e-30)
     values = values * np.float32(scale)
     return dataclasses.replace(medium, name=ob.name,
-                               density=DensityGrid(values, np.linalg.inv(to_world)))
+                               emission=np.asarray(medium.emission) * scale,
+                               density=DensityGrid(values, np.linalg.inv(to_world)),
+                               emission_by_density=False)
 
 
 def fluid_domain(ob):

@@ -140,15 +140,18 @@ class Medium:
     anisotropy: Henyey-Greenstein g in (-1, 1) (0 isotropic, > 0 forward);
     emission: RGB radiance emitted per metre of path, W/(m^3 sr) (Cycles:
     Emission Strength x Emission Color); density: a DensityGrid the
-    coefficients (and emission) are multiplied by, None for a homogeneous
-    medium (its meshes should then enclose the grid's voxels:
-    volume.media.grid_box)."""
+    coefficients are multiplied by, None for a homogeneous medium (its
+    meshes should then enclose the grid's voxels: volume.media.grid_box);
+    emission_by_density: with a grid, whether emission is per unit density
+    too (True) or emitted evenly wherever the density is above 0 (False,
+    as Cycles' volume objects emit over their active voxels)."""
     name: str
     scattering: np.ndarray = field(default_factory=lambda: np.zeros(3))
     absorption: np.ndarray = field(default_factory=lambda: np.zeros(3))
     anisotropy: float = 0.0
     emission: np.ndarray = field(default_factory=lambda: np.zeros(3))
     density: DensityGrid | None = None
+    emission_by_density: bool = True
 
 
 @dataclass

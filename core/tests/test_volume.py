@@ -409,6 +409,27 @@ def test_emissive_medium_lights_the_scene_and_is_seen():
     assert abs((centre(gas)[0] - seen) / floor - 1) < 0.01, (centre(gas), seen, floor)
 
 
+@pytest.mark.parametrize("by_density", [True, False])
+def test_grid_emission_by_density_or_even(by_density):
+    """The glowing box of the test above as a grid of 4 layers of density
+    0, 0.3, 1 and 0 (no extinction): per unit density, the camera sees
+    emission x the summed density x layer thickness; emitting evenly
+    (Medium.emission_by_density False, Cycles' volume objects), emission x
+    the thickness of the layers above 0, and the floor is lit as by a point
+    light of 4 pi x emission x their volume (within 1%)."""
+    sc = floor_scene(width=8, height=8, ortho_scale=0.1)
+    values = np.ones((2, 2, 4)) * np.array([0.0, 0.3, 1.0, 0.0])
+    add_grid_medium(sc, m.Medium("glow", emission=np.full(3, 5.0),
+                                 emission_by_density=by_density),
+                    grid_over((-0.1, -0.1, 1.9), (0.1, 0.1, 2.1), values))
+    out = m.render(sc, m.RenderSettings(method="EXACT", eye_samples=4))
+    weight = values[0, 0] if by_density else (values[0, 0] > 0).astype(float)
+    seen = 5.0 * weight.sum() * 0.05
+    heights = np.array([1.925, 1.975, 2.025, 2.075])  # the layers' centres above the floor
+    floor = 0.5 / np.pi * 5.0 * 0.2 * 0.2 * 0.05 * (weight / heights ** 2).sum()
+    assert abs((centre(out)[0] - seen) / floor - 1) < 0.01, (centre(out), seen, floor)
+
+
 def test_volume_vpls_emit_their_media_lobes():
     """In forward-scattering fog (g = 0.6) a path's first volume VPL emits
     the phase lobe about the direction the light came in (radially out of

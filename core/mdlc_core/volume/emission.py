@@ -8,7 +8,8 @@ of its boundary triangles and kept where the medium holds them; each is
 an OMNI point of intensity emission x (box volume / points drawn), W/sr.
 A grid medium's points are drawn in voxels chosen in proportion to their
 density (uniformly within the voxel), each of intensity emission x voxel
-volume x total density / points. Both are unbiased for the emitted power;
+volume x total density / points; a medium emitting evenly where its
+density is above 0 (MediaTable.emission_even) weighs those voxels by 1. Both are unbiased for the emitted power;
 a point lights what is nearer than the points' spacing as if it were at
 that spacing (min_distance2, as VPLs clamp), so the emission's
 granularity does not show as bright specks. Shadow rays from them cross
@@ -27,6 +28,13 @@ from .tracing import MediaTracer
 VOLUME_EMISSION_SOURCE = -4  # LightPoints.source of points of emissive media
 
 
+def _emitting(values: np.ndarray, even: bool) -> np.ndarray:
+    """A grid's emission weight per voxel (float64): its density, or 1
+    where the density is above 0 when the medium emits evenly."""
+    v = np.asarray(values, np.float64)
+    return (v > 0).astype(np.float64) if even else v
+
+
 def volume_light_points(media: MediaTracer, geometry: Geometry, count: int,
                         seed: int = 0) -> LightPoints:
     """About `count` light points over the scene's emissive media (the world
@@ -40,7 +48,7 @@ def volume_light_points(media: MediaTracer, geometry: Geometry, count: int,
         grid = table.grids[m]
         if grid is not None:
             voxel = abs(np.linalg.det(np.linalg.inv(grid.world_to_index)[:3, :3]))
-            mass = float(grid.values.sum()) * voxel
+            mass = float(_emitting(grid.values, table.emission_even[m]).sum()) * voxel
             if mass > 0:
                 parts.append((m, grid, voxel))
                 powers.append(mass * emit @ LUMINANCE)
@@ -67,7 +75,7 @@ def volume_light_points(media: MediaTracer, geometry: Geometry, count: int,
             intensity = emit * size / n
             spacing2 = (size / n) ** (2.0 / 3.0)
         else:
-            density = where.values.reshape(-1).astype(np.float64)
+            density = _emitting(where.values, table.emission_even[m]).reshape(-1)
             cdf = np.cumsum(density)
             pick = np.minimum(np.searchsorted(cdf, (np.arange(n) + gen.random(n)) / n * cdf[-1],
                                               side="right"), len(density) - 1)

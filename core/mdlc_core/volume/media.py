@@ -35,13 +35,16 @@ def phase_ratio(cos_theta, g):
 class MediaTable:
     """K media as arrays: extinction, scattering, emission (K, 3) (1/m;
     emission W/(m^3 sr); per unit density for a grid medium), anisotropy
-    (K,); world: the medium filling all space (-1: none); row_medium (T,)
+    (K,); emission_even (K,) bool, a grid medium emitting evenly where its
+    density is above 0 (Medium.emission_by_density False); world: the
+    medium filling all space (-1: none); row_medium (T,)
     int32 the medium each geometry row bounds (-1: none); grids (K,) the
     DensityGrid of each medium (None: homogeneous)."""
     extinction: np.ndarray
     scattering: np.ndarray
     emission: np.ndarray
     anisotropy: np.ndarray
+    emission_even: np.ndarray
     world: int
     row_medium: np.ndarray
     grids: list
@@ -63,7 +66,8 @@ class MediaTable:
         values = np.concatenate(chunks) if chunks else np.zeros(1, np.float32)
         values = np.maximum(np.nan_to_num(values, nan=0.0, posinf=0.0), 0.0)
         return MediaArrays(self.extinction, self.scattering, np.ascontiguousarray(self.anisotropy),
-                           self.emission, int(self.world), grid_of, offset, dims, xform,
+                           self.emission, np.ascontiguousarray(self.emission_even, np.bool_),
+                           int(self.world), grid_of, offset, dims, xform,
                            values.astype(np.float32))
 
 
@@ -96,7 +100,8 @@ def media_table(scene: Scene, geometry: Geometry) -> MediaTable | None:
                 MAX_ANISOTROPY)
     grids = [_grid(m.density) for m in scene.media]
     return MediaTable(np.ascontiguousarray(scattering + absorption), scattering, emission,
-                      np.asarray(g, np.float64), int(world),
+                      np.asarray(g, np.float64),
+                      np.array([not m.emission_by_density for m in scene.media], bool), int(world),
                       np.ascontiguousarray(row_medium, np.int32), grids)
 
 

@@ -33,8 +33,8 @@ MAX_VOXEL_STEPS = 1 << 16  # voxels a ray walks at most through grids
 Boundaries = namedtuple("Boundaries", ["fn", "handles", "scene_time", "offset", "starts",
                                        "vertices", "triangles", "row_medium"])
 MediaArrays = namedtuple("MediaArrays", [
-    "extinction", "scattering", "anisotropy", "emission", "world", "grid_of", "grid_offset",
-    "grid_dims", "grid_xform", "values"])
+    "extinction", "scattering", "anisotropy", "emission", "emission_even", "world", "grid_of",
+    "grid_offset", "grid_dims", "grid_xform", "values"])
 Scratch = namedtuple("Scratch", ["ev_t", "ev_m", "ev_s", "depth", "prefix", "cur", "local",
                                  "emit", "tau", "gathered", "f", "u", "record"])
 
@@ -321,7 +321,8 @@ def _emission(md, w, t0, length, ox, oy, oz, dx, dy, dz):
     """w.gathered += the emission of the media holding the ray over the
     piece [t0, t0 + length) times the integral of T over it (w.tau: the
     optical depth up to t0; w.local: the piece's coefficients); a grid
-    medium emits in proportion to its density."""
+    medium emits in proportion to its density, or (emission_even) evenly
+    where its density is above 0."""
     for c in range(3):
         w.emit[c] = 0.0
     for m in range(len(w.depth)):
@@ -330,6 +331,8 @@ def _emission(md, w, t0, length, ox, oy, oz, dx, dy, dz):
             if md.grid_of[m] >= 0:
                 scale = _density_at(md, md.grid_of[m], ox, oy, oz, dx, dy, dz,
                                     t0 + 0.5 * min(length, 1e30))
+                if md.emission_even[m] and scale > 0.0:
+                    scale = 1.0
             for c in range(3):
                 w.emit[c] += scale * md.emission[m, c]
     for c in range(3):
