@@ -257,6 +257,9 @@ def test_smoke_grid_matches_cycles(tmp_path):
     assert abs(ratio - 1) < 0.03
 
 
+@pytest.mark.xfail(bpy.app.version >= (5, 1, 0), strict=True,
+                   reason="Cycles 5.1+ emits over a hull padded past the voxels (bpy 5.3.1: "
+                          "MDLC 0.885x its energy)")
 @pytest.mark.parametrize("space", ["WORLD", "OBJECT"])
 def test_glowing_grid_matches_cycles(tmp_path, space):
     """A Volume object's emission does not scale with its density (and in

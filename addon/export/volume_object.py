@@ -61,13 +61,20 @@ def _attribute(node, socket: str, default: str) -> str:
     return str(attr.default_value) if attr is not None and attr.default_value else default
 
 
+def voxel_centre_shift() -> float:
+    """Where Cycles centres voxel ijk, in OpenVDB index units past ijk:
+    1/2 up to Blender 5.0 (its dense texture of the active box spans the
+    box's index corners, image_vdb.cpp), 0 in 5.3 (measured: a uniform
+    glowing grid lines up with Cycles only so; 5.1 and 5.2 are taken to
+    be as 5.3, unmeasured)."""
+    return 0.5 if bpy.app.version < (5, 1, 0) else 0.0
+
+
 def _index_to_world(transform, origin) -> np.ndarray:
     """The affine map (4, 4) from the array's index coordinates (voxel
-    origin at `origin`, OpenVDB ijk) to the file's world space, with
-    voxel ijk centred on OpenVDB's index ijk + 1/2 as Cycles samples it
-    (its dense texture of the active box spans the box's index corners,
-    image_vdb.cpp)."""
-    corner = np.asarray(origin, np.float64) + 0.5
+    origin at `origin`, OpenVDB ijk) to the file's world space, voxels
+    centred where Cycles samples them (voxel_centre_shift)."""
+    corner = np.asarray(origin, np.float64) + voxel_centre_shift()
     p0 = np.array(transform.indexToWorld(tuple(corner)), np.float64)
     m = np.eye(4)
     for axis in range(3):
