@@ -188,6 +188,33 @@ def pixel_errors(ours: np.ndarray, ref: np.ndarray, floor: float = 0.01,
     return (a[mask] - b[mask]) / b[mask]
 
 
+def relative_rmse(ours: np.ndarray, ref: np.ndarray) -> float:
+    """Root mean square of (ours - ref) over every pixel and RGB channel,
+    divided by the reference's mean: noise and blotches weigh by their
+    square, dark pixels do not blow up as in a per-pixel ratio."""
+    a, b = ours[..., :3].astype(np.float64), ref[..., :3].astype(np.float64)
+    if not b.mean() > 0:
+        raise ValueError("reference image is black")
+    return float(np.sqrt(np.mean((a - b) ** 2)) / b.mean())
+
+
+def blotch_share(ours: np.ndarray, ref: np.ndarray, ratio: float = 2.0) -> float:
+    """Share of pixels whose mean of RGB exceeds `ratio` x the reference's,
+    both its own and its average over the pixel's 3x3 neighbourhood (so a
+    pixel on the dark side of an edge does not count): the bright spots
+    noise and VPL splotches leave."""
+    a = ours[..., :3].astype(np.float64).mean(axis=-1)
+    b = ref[..., :3].astype(np.float64).mean(axis=-1)
+    pad = np.pad(b, 1, mode="edge")
+    local = np.lib.stride_tricks.sliding_window_view(pad, (3, 3)).mean(axis=(-1, -2))
+    return float(np.mean(a > ratio * np.maximum(local, b)))
+
+
+def energy_ratio(ours: np.ndarray, ref: np.ndarray) -> float:
+    """Total RGB of ours over the reference's."""
+    return float(ours[..., :3].astype(np.float64).sum() / ref[..., :3].astype(np.float64).sum())
+
+
 def diffuse_materials(scene=None, specular=0.0):
     """Make every Principled BSDF purely diffuse (no specular layer), the
     material model MDLC renders."""

@@ -50,11 +50,14 @@ class VPLSettings:
     surface hits per path (Cycles' diffuse bounces); clamp: the smallest
     distance a VPL lights at, as a fraction of the scene's half-diagonal
     (a small set on a 30 m ground plane, lit by forest.exr with 2 bounces,
-    renders 1.5% darker than Cycles at 0.01 and 3.5% at 0.05)."""
+    renders 1.5% darker than Cycles at 0.01 and 3.5% at 0.05);
+    compensation: compensate the clamp's bias (gather/compensation.py;
+    False: the light it removes is lost)."""
     paths: int = 0
     bounces: int = 4
     clamp: float = 0.01
     seed: int = 0
+    compensation: bool = False
 
 
 @dataclass

@@ -40,6 +40,25 @@ def test_clamp_bias_grows_with_the_clamp():
     assert ratios[0] > ratios[1] > ratios[2]
 
 
+@pytest.mark.parametrize("bounces", [1, 2])
+def test_compensation_restores_the_clamped_light(bounces):
+    """In the integrating sphere a wide clamp (0.6 of the half-diagonal)
+    removes 13% of the indirect light (c^2 / 8 R^2 of a sphere of radius
+    R); the compensation points bring it back, to albedo^k per bounce k,
+    with no bounce more than the paths (a compensation point at y adds
+    one, so it sees VPLs of at most bounces - 1 hits)."""
+    scene = integrating_sphere(0.5, width=24, height=24)
+    settings = dict(method="MDLC", eye_samples=16)
+    direct = m.render(scene, m.RenderSettings(**settings)).combined[..., :3].mean()
+    expect = sum(0.5 ** k for k in range(1, bounces + 1))
+    for compensation, lost in ((False, 1.0 - 0.6 ** 2 * 3 / 8), (True, 1.0)):
+        vpl = VPLSettings(paths=20000, bounces=bounces, clamp=0.6, compensation=compensation)
+        out = m.render(scene, m.RenderSettings(indirect=vpl, **settings))
+        assert np.isfinite(out.combined).all()
+        indirect = out.combined[..., :3].mean() / direct - 1.0
+        assert indirect / expect == pytest.approx(lost, abs=0.006)
+
+
 def test_vpls_in_an_open_scene():
     """Light escaping an open scene: VPLs only where paths hit; the lightcut
     of VPLs stays close to the exact sum and finite everywhere."""

@@ -25,7 +25,7 @@ from ..trace.tracer import surface_steps
 # Light points: one row of `point` per light point (what a pair term reads,
 # in two cache lines), columns:
 L_POSITION, L_NORMAL, L_FALLOFF, L_MIN_D2, L_SPREAD_TAN, L_SPREAD_NORM = 0, 3, 6, 7, 8, 9
-L_SPOT_COS, L_SPOT_SMOOTH, L_KIND, L_TIME, L_PHASE_G = 10, 11, 12, 13, 14
+L_SPOT_COS, L_SPOT_SMOOTH, L_KIND, L_TIME, L_PHASE_G, L_BOUNCE = 10, 11, 12, 13, 14, 15
 LightArrays = namedtuple("LightArrays", ["point", "spot_to_local", "intensity", "group",
                                          "indirect"])
 # Light-tree nodes: one row of `node` per node (what a pair bound reads),
@@ -35,7 +35,7 @@ N_EMIT, N_DIAGONAL, N_KIND, N_PHASE_LO = 12, 13, 14, 15
 LightNodes = namedtuple("LightNodes", ["node", "cone_frame", "child", "rep", "new_id"])
 GatherPoints = namedtuple("GatherPoints", [
     "position", "normal", "geometric_normal", "wo", "alpha", "time", "steps", "terminator",
-    "cutoff", "chain", "volume", "phase_g"])
+    "cutoff", "chain", "volume", "phase_g", "bounce_limit"])
 GatherNodes = namedtuple("GatherNodes", [
     "lobes", "width", "strength", "weight", "centre", "half", "diagonal", "normal_frame",
     "normal_half", "mirror_frame", "mirror_half", "alpha_lo", "alpha_hi", "spec_scale", "k_max",
@@ -66,6 +66,7 @@ def light_arrays(lights: LightPoints) -> LightArrays:
     point[:, L_KIND] = lights.kind
     point[:, L_TIME] = lights.time
     point[:, L_PHASE_G] = lights.phase_g
+    point[:, L_BOUNCE] = lights.bounce
     return LightArrays(point, _f(lights.spot_to_local), _f(lights.intensity), _i(lights.group),
                        np.ascontiguousarray(lights.source == VPL_SOURCE, np.int8))
 
@@ -137,7 +138,8 @@ def gather_points(points: ShadingPoints) -> GatherPoints:
                         _f(points.terminator if smooth else np.zeros((n, 3))),
                         _f(points.terminator_cutoff if smooth else np.zeros(n)),
                         np.ascontiguousarray(points.chain, np.int8),
-                        np.ascontiguousarray(points.volume, np.int8), _f(points.phase_g))
+                        np.ascontiguousarray(points.volume, np.int8), _f(points.phase_g),
+                        np.ascontiguousarray(points.bounce_limit, np.int32))
 
 
 def gather_weight(gather: GatherTree) -> np.ndarray:

@@ -10,9 +10,9 @@ from ..gather.points import ShadingPoints
 from ..jit import jit
 from ..passes import SLOTS, lobe_slot
 from ..trace.tracer import Tracer
-from .arrays import L_TIME, LightArrays, gather_points
+from .arrays import LightArrays, gather_points
 from .refine import CutResult
-from .pair_terms import pair_term, shadow_ray
+from .pair_terms import pair_counts, pair_term, shadow_ray
 
 PAIRS_PER_BLOCK = 1 << 18
 
@@ -28,8 +28,8 @@ def _block_rays(gp, lp, lobes, a, b, u, origin, direction, tmax, time, pair):
         for i in range(m):
             k = (j - a) * m + i
             uk = u[k]
-            if lp.point[i, L_TIME] >= 0 and lp.point[i, L_TIME] != gp.time[j]:
-                uk[:] = 0.0  # a pair counts only when its times match
+            if not pair_counts(gp, j, lp, i):
+                uk[:] = 0.0  # a pair counts only when its times (and bounces) match
                 continue
             wx, wy, wz, dist = pair_term(gp, j, lp, i, lobes, uk)
             lit = False

@@ -27,8 +27,8 @@ from ..bsdf.microfacet import lobe_terms
 from ..jit import inline, jit, vectorize
 from ..lights.points import DIRECTIONAL, NO_SPOT, ORIENTED
 from ..volume.media import phase_ratio
-from .arrays import (L_FALLOFF, L_KIND, L_MIN_D2, L_NORMAL, L_PHASE_G, L_POSITION, L_SPOT_COS,
-                     L_SPOT_SMOOTH, L_SPREAD_NORM, L_SPREAD_TAN)
+from .arrays import (L_BOUNCE, L_FALLOFF, L_KIND, L_MIN_D2, L_NORMAL, L_PHASE_G, L_POSITION, L_SPOT_COS,
+                     L_SPOT_SMOOTH, L_SPREAD_NORM, L_SPREAD_TAN, L_TIME)
 
 
 @inline
@@ -80,6 +80,15 @@ def spot_attenuation(local: np.ndarray, cos_half, smooth) -> np.ndarray:
 def spread_attenuation(cos_emit, tan_half, norm):
     """spread_factor over arrays (a ufunc)."""
     return spread_factor(cos_emit, tan_half, norm)
+
+
+@inline
+def pair_counts(gp, j, lp, i):
+    """Whether light point i lights gather point j at all: it exists at the
+    point's time instant (or always), and its light has made no more
+    bounces than the point admits (GatherPoints.bounce_limit)."""
+    t = lp.point[i, L_TIME]
+    return (t < 0 or t == gp.time[j]) and lp.point[i, L_BOUNCE] <= gp.bounce_limit[j]
 
 
 @inline

@@ -38,9 +38,9 @@ from ..passes import NO_CHAIN, SLOTS, lobe_slot
 from ..scene import LUMINANCE
 from ..settings import CutSettings
 from ..trace.tracer import Tracer
-from .arrays import L_TIME, N_INTENSITY, LightArrays, LightNodes, gather_nodes, gather_points
+from .arrays import N_INTENSITY, LightArrays, LightNodes, gather_nodes, gather_points
 from .bounds import gather_is_wider, pair_bound
-from .pair_terms import pair_term, shadow_ray
+from .pair_terms import pair_counts, pair_term, shadow_ray
 
 PENDING = 64  # shadow rays a group may queue per step
 SPLITS = 128  # most splits of one group per step
@@ -215,8 +215,8 @@ def _evaluate(gp, gt, lp, lt, cfg, st, s, g, a, b, rec, nray):
     st.rec_flags[rec] = 0
     if cfg.media:
         st.rec_tr[rec, :] = 1.0
-    if lp.point[light, L_TIME] >= 0 and lp.point[light, L_TIME] != gp.time[j]:
-        u[:] = 0.0  # the light point exists at another instant
+    if not pair_counts(gp, j, lp, light):
+        u[:] = 0.0  # the light point exists at another instant, or bounced too often
         return nray
     wx, wy, wz, dist = pair_term(gp, j, lp, light, gt.lobes, u)
     lit = False

@@ -10,6 +10,8 @@ import numpy as np
 from ..passes import NO_CHAIN
 from .eye import EyeSamples
 
+NO_LIMIT = 1 << 30  # ShadingPoints.bounce_limit of points that see all light
+
 
 @dataclass
 class ShadingPoints:
@@ -28,7 +30,10 @@ class ShadingPoints:
     the eye ray's direction for forward scattering, its reverse for
     backward, zero for an isotropic medium, and the diffuse lobe's term is
     the phase function's ratio to isotropic, media.phase_ratio) with
-    phase_g (P,) its |anisotropy|."""
+    phase_g (P,) its |anisotropy|; bounce_limit (P,) int32 the most
+    bounces a light point's light may have made to count at the point
+    (LightPoints.bounce; NO_LIMIT for eye gather points, less for the
+    clamp's compensation points, gather/compensation.py)."""
     position: np.ndarray
     normal: np.ndarray
     geometric_normal: np.ndarray
@@ -42,6 +47,7 @@ class ShadingPoints:
     chain: np.ndarray | None = None
     volume: np.ndarray | None = None
     phase_g: np.ndarray | None = None
+    bounce_limit: np.ndarray | None = None
 
     def __post_init__(self):
         if self.rep_set is None:
@@ -54,6 +60,8 @@ class ShadingPoints:
             self.volume = np.zeros(len(self.position), bool)
         if self.phase_g is None:
             self.phase_g = np.zeros(len(self.position))
+        if self.bounce_limit is None:
+            self.bounce_limit = np.full(len(self.position), NO_LIMIT, np.int32)
 
     def __len__(self) -> int:
         return len(self.position)
@@ -65,7 +73,8 @@ class ShadingPoints:
                              self.rep_set[idx], self.time[idx],
                              self.terminator[idx] if smooth else None,
                              self.terminator_cutoff[idx] if smooth else None,
-                             self.chain[idx], self.volume[idx], self.phase_g[idx])
+                             self.chain[idx], self.volume[idx], self.phase_g[idx],
+                             self.bounce_limit[idx])
 
     @staticmethod
     def concatenate(a: "ShadingPoints", b: "ShadingPoints") -> "ShadingPoints":
@@ -92,7 +101,8 @@ class ShadingPoints:
             join([a.rep_set, b.rep_set]), join([a.time, b.time]),
             join([terminator(a), terminator(b)]) if smooth else None,
             join([cutoff(a), cutoff(b)]) if smooth else None,
-            join([a.chain, b.chain]), join([a.volume, b.volume]), join([a.phase_g, b.phase_g]))
+            join([a.chain, b.chain]), join([a.volume, b.volume]), join([a.phase_g, b.phase_g]),
+            join([a.bounce_limit, b.bounce_limit]))
 
     @property
     def lobes(self) -> int:

@@ -41,7 +41,9 @@ class LightPoints:
     VPLs): the |anisotropy| of the Henyey-Greenstein lobe they emit
     about `normal` (the direction the light travelled in, reversed for
     backward scattering; the intensity is the isotropic part: the lobe
-    multiplies it by volume.media.phase_ratio), 0 for isotropic points.
+    multiplies it by volume.media.phase_ratio), 0 for isotropic points;
+    bounce (N,) int32 the bounces the light has made (0: lights, k: a VPL
+    left by a path's k-th hit or scattering).
     """
     kind: np.ndarray
     position: np.ndarray
@@ -58,6 +60,7 @@ class LightPoints:
     time: np.ndarray
     group: np.ndarray
     phase_g: np.ndarray
+    bounce: np.ndarray
 
     def __len__(self) -> int:
         return len(self.kind)
@@ -69,14 +72,14 @@ class LightPoints:
                                np.zeros((0, 3)), np.zeros(0), np.zeros(0), np.zeros(0),
                                np.zeros((0, 3, 3)), np.zeros(0), np.zeros(0),
                                np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int32),
-                               np.zeros(0, np.int32), np.zeros(0))
+                               np.zeros(0, np.int32), np.zeros(0), np.zeros(0, np.int32))
         return LightPoints(*(np.concatenate([getattr(p, f) for p in parts])
                              for f in LightPoints.__dataclass_fields__))
 
 
 def make_points(kind, position, normal, intensity, source, light_to_world=None,
                 falloff_offset=0.0, spot=None, spread=None, min_distance2=0.0,
-                time=-1, group=-1, phase_g=0.0) -> LightPoints:
+                time=-1, group=-1, phase_g=0.0, bounce=0) -> LightPoints:
     """LightPoints of one kind at `position` (N, 3); normal and intensity are
     per point or shared; spot = (cos_half, smooth) with light_to_world's
     linear part as the cone frame; spread = (tan_half, norm)."""
@@ -97,5 +100,6 @@ def make_points(kind, position, normal, intensity, source, light_to_world=None,
         source=np.full(n, source, np.int64), min_distance2=np.full(n, float(min_distance2)),
         time=np.broadcast_to(np.asarray(time, np.int32), (n,)).copy(),
         group=np.broadcast_to(np.asarray(group, np.int32), (n,)).copy(),
-        phase_g=np.broadcast_to(np.asarray(phase_g, np.float64), (n,)).copy())
+        phase_g=np.broadcast_to(np.asarray(phase_g, np.float64), (n,)).copy(),
+        bounce=np.full(n, bounce, np.int32))
 

@@ -62,6 +62,13 @@ def _spot_cones(lights: LightPoints):
     return axis, cos
 
 
+def scene_sphere(geometry: Geometry) -> tuple[np.ndarray, float]:
+    """Centre (3,) and radius (m, the half-diagonal) of the geometry's
+    bounding box; the clamp distance is clamp x that radius."""
+    lo, hi = geometry.vertices.min(axis=0), geometry.vertices.max(axis=0)
+    return 0.5 * (lo + hi).astype(np.float64), max(0.5 * float(np.linalg.norm(hi - lo)), 1e-6)
+
+
 def light_power(lights: LightPoints, scene_radius: float, cone_cos: np.ndarray) -> np.ndarray:
     """Flux (N, 3) each light point emits, W, before spot masks and spreads
     (which weight the sampled directions): I times the solid angle of its
@@ -115,11 +122,11 @@ def emit_rays(lights: LightPoints, count: int, centre: np.ndarray, radius: float
 
 
 def _scattered(fate, sc, origin, direction, flux, group, time, still, tracer, time_instants,
-               clamp2, out, gen, more: bool):
+               clamp2, out, gen, more: bool, bounce: int):
     """The volume VPLs of the path segments sc that scatter (appended to
     out) and, when `more` bounces follow, the paths that continue from
     them (origin, direction, flux, group, time, still; Russian roulette on
-    the scattered share), else None."""
+    the scattered share), else None; `bounce` the VPLs' bounce count."""
     flux_s = flux[sc] * fate.scatter_factor[sc]
     position = fate.position[sc]
     t_still = None
@@ -138,7 +145,7 @@ def _scattered(fate, sc, origin, direction, flux, group, time, still, tracer, ti
         intensity[t_still] /= time_instants
     out.append(make_points(OMNI, position[keep], axis[keep], intensity[keep], VPL_SOURCE,
                            min_distance2=clamp2, time=at, group=group[sc][keep],
-                           phase_g=np.abs(g)[keep]))
+                           phase_g=np.abs(g)[keep], bounce=bounce))
     if not more:
         return None
     survive = np.clip(fate.scatter_factor[sc].max(axis=1), 0.0, 1.0)
@@ -171,9 +178,7 @@ def trace_vpls(lights: LightPoints, geometry: Geometry, materials: MaterialTable
     if settings.paths <= 0 or settings.bounces <= 0 or len(lights) == 0 \
             or len(geometry.triangles) == 0:
         return LightPoints.concatenate([])
-    lo, hi = geometry.vertices.min(axis=0), geometry.vertices.max(axis=0)
-    centre = 0.5 * (lo + hi).astype(np.float64)
-    radius = max(0.5 * float(np.linalg.norm(hi - lo)), 1e-6)
+    centre, radius = scene_sphere(geometry)
     clamp2 = (settings.clamp * radius) ** 2
     gen = rng(settings.seed + 1013)
     origin, direction, flux, li = emit_rays(lights, settings.paths, centre, radius, gen)
@@ -198,7 +203,7 @@ def trace_vpls(lights: LightPoints, geometry: Geometry, materials: MaterialTable
             if len(sc):
                 moving = _scattered(fate, sc, origin, direction, flux, group, time, still,
                                     tracer, time_instants, clamp2, out, gen,
-                                    bounce + 1 < settings.bounces)
+                                    bounce + 1 < settings.bounces, bounce + 1)
         if not hit.any() and moving is None:
             break
         origin, direction, flux, group = origin[hit], direction[hit], flux[hit], group[hit]
@@ -219,7 +224,7 @@ def trace_vpls(lights: LightPoints, geometry: Geometry, materials: MaterialTable
             intensity[still] /= time_instants
         out.append(make_points(ORIENTED, (sh.position + steps)[keep], sh.normal[keep],
                                intensity[keep], VPL_SOURCE, min_distance2=clamp2, time=at,
-                               group=group[keep]))
+                               group=group[keep], bounce=bounce + 1))
         if bounce + 1 == settings.bounces:
             break
         # Continue diffusely; Russian roulette on the albedo.

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..cuts.exact import shade_exact
 from ..cuts.refine import CutResult, shade_cuts, shade_lightcuts
+from ..gather.compensation import compensation_points
 from ..gather.eye import (lens_samples, pixel_sample_positions, sample_strata, time_samples,
                           trace_eye_samples)
 from ..gather.points import ShadingPoints, shading_points
@@ -228,8 +229,8 @@ def shade_band(p: PreparedScene, px: np.ndarray, py: np.ndarray) -> BandResult:
     rep_set = sample + (px.astype(np.int64) * 7919 + py.astype(np.int64) * 104729)[slot]
     n = len(px)
     media_emitted = np.zeros((len(x), 3))
+    key = (py.astype(np.int64) * p.scene.camera.width + px)[slot] * spp + sample + seed
     if p.media is not None:  # attenuates s.throughput by the media
-        key = (py.astype(np.int64) * p.scene.camera.width + px)[slot] * spp + sample + seed
         volume, vol_sample, media_emitted = volume_points(
             p.media, s, segments, max(1, p.settings.volume_samples), key,
             sample_strata(px, py, spp, seed), spp, rep_set)
@@ -237,12 +238,24 @@ def shade_band(p: PreparedScene, px: np.ndarray, py: np.ndarray) -> BandResult:
     lit = s.hit & ~s.holdout & (s.weight > 0) & (s.throughput.max(axis=1) > 0)
     points = shading_points(s, lit, rep_set[lit])
     gather_slot, gather_weight = slot[lit], s.weight[lit]
+    more = False
+    if p.compensation_radius > 0:
+        extra, src = compensation_points(points, key[lit], p.geometry, p.materials, p.tracer,
+                                         p.compensation_radius, p.settings.indirect.bounces)
+        if extra is not None:
+            # They weigh in the cut's floor as the eye sample they come from.
+            points = ShadingPoints.concatenate(points, extra)
+            gather_slot = np.concatenate([gather_slot, gather_slot[src]])
+            gather_weight = np.concatenate([gather_weight, gather_weight[src]])
+            more = True
     if p.media is not None and len(volume):
         points = ShadingPoints.concatenate(points, volume)
         gather_slot = np.concatenate([gather_slot, slot[vol_sample]])
         # A volume point's share of its sample's floor weight.
         gather_weight = np.concatenate([gather_weight, s.weight[vol_sample]
                                         / max(1, p.settings.volume_samples)])
+        more = True
+    if more:
         order = np.argsort(gather_slot, kind="stable")  # gather trees want pixel order
         points, gather_slot, gather_weight = (points.subset(order), gather_slot[order],
                                               gather_weight[order])

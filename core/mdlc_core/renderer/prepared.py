@@ -6,6 +6,7 @@ node bounds, the pixel filter), with the preparation's counts and timings.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -18,7 +19,7 @@ from ..lights.points import LightPoints
 from ..lights.scene_lights import discretise_lights
 from ..lights.tree import build_light_tree
 from ..lights.visible import visible_shapes
-from ..lights.vpl import trace_vpls
+from ..lights.vpl import scene_sphere, trace_vpls
 from ..lights.world import world_light_points
 from ..scene import Scene
 from ..settings import METHODS, RenderSettings
@@ -39,7 +40,9 @@ camera and pixel filter are cheap and built every time."""
 
 def light_inputs(settings: RenderSettings) -> tuple:
     """The settings the light stage depends on: a change rebuilds it."""
-    return (settings.lights, settings.indirect, settings.method, settings.exact_below,
+    # (compensation adds gather points, not light points)
+    return (settings.lights, replace(settings.indirect, compensation=False), settings.method,
+            settings.exact_below,
             settings.tree_builder, settings.cut.representatives)
 
 
@@ -99,6 +102,12 @@ class PreparedScene:
             self._take(previous, "lights", "light_arrays", "shapes", "tree", "light_nodes")
             for name in ("vpls", "light_points", "lights_per_instant"):
                 setattr(self.stats, name, getattr(previous.stats, name))
+        # Gather points compensate the clamp's light where VPLs clamp
+        # (gather/compensation.py): radius m, 0 for none.
+        indirect = settings.indirect
+        self.compensation_radius = 0.0
+        if self.stats.vpls and indirect.compensation and indirect.clamp > 0:
+            self.compensation_radius = indirect.clamp * scene_sphere(self.geometry)[1]
 
     def _take(self, previous: PreparedScene, *names):
         for name in names:
