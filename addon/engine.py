@@ -39,8 +39,10 @@ def render_settings(scene, region) -> mdlc_core.RenderSettings:
         method=s.method,
         cut=CutSettings(error_ratio=s.error_ratio, floor=s.error_floor, max_cut=s.max_cut),
         indirect=VPLSettings(paths=s.indirect_paths, bounces=s.indirect_bounces,
-                             clamp=s.indirect_clamp, seed=s.seed),
-        eye_samples=s.eye_samples, volume_samples=s.volume_samples, filter_type=kind,
+                             clamp=s.indirect_clamp, seed=s.seed,
+                             compensation=s.indirect_compensation),
+        eye_samples=s.eye_samples, edge_samples=s.edge_samples,
+        volume_samples=s.volume_samples, filter_type=kind,
         filter_width=width, region=region, seed=s.seed,
         lights=LightSampling(area=s.area_light_samples, sphere=s.sphere_light_samples,
                              sun=s.sun_samples, emission=s.emission_samples,
@@ -56,6 +58,7 @@ def preview_settings(scene) -> mdlc_core.RenderSettings:
     lights = st.lights
     return replace(
         st, eye_samples=min(st.eye_samples, p["eye_samples"]),
+        edge_samples=min(st.edge_samples, p["edge_samples"]),
         cut=replace(st.cut, error_ratio=max(st.cut.error_ratio, p["error_ratio"])),
         indirect=replace(st.indirect, paths=min(st.indirect.paths, p["indirect_paths"])),
         lights=replace(lights, area=min(lights.area, p["area_light_samples"]),

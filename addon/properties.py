@@ -8,7 +8,8 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, Po
 #: and material previews render with them (or the scene's own settings
 #: where those are cheaper).
 PREVIEW = dict(error_ratio=0.05, eye_samples=4, area_light_samples=16, sphere_light_samples=8,
-               sun_samples=8, emission_samples=256, world_samples=256, indirect_paths=10000)
+               sun_samples=8, emission_samples=256, world_samples=256, indirect_paths=10000,
+               edge_samples=16)
 
 
 class MDLCSceneSettings(bpy.types.PropertyGroup):
@@ -38,6 +39,11 @@ class MDLCSceneSettings(bpy.types.PropertyGroup):
         name="Eye Samples", default=16, min=1, soft_max=1024,
         description="Eye rays per pixel, spread over the pixel filter; each first hit is a "
                     "gather point. With MDLC the cost grows far slower than the samples")
+    edge_samples: IntProperty(
+        name="Edge Samples", default=128, min=0, soft_max=1024,
+        description="Eye rays per pixel of a second pass over the pixels on high-contrast "
+                    "edges (sun patches, window frames, silhouettes), whose first estimate "
+                    "it replaces (no more than Eye Samples: no second pass)")
     volume_samples: IntProperty(
         name="Volume Samples", default=8, min=1, soft_max=64,
         description="Distances sampled along each eye ray through a volume; each is a "
@@ -70,10 +76,15 @@ class MDLCSceneSettings(bpy.types.PropertyGroup):
         name="Indirect Bounces", default=4, min=1, max=64,
         description="Most diffuse bounces of indirect light (as Cycles' Diffuse bounces)")
     indirect_clamp: FloatProperty(
-        name="Indirect Clamp", default=0.01, min=0.0, max=1.0, precision=3,
+        name="Indirect Clamp", default=0.05, min=0.0, max=1.0, precision=3,
         description="Distance under which a virtual point light stops brightening, as a "
                     "fraction of the scene's half-diagonal: larger removes bright blotches "
                     "near corners and darkens them slightly")
+    indirect_compensation: BoolProperty(
+        name="Compensate Clamp", default=True,
+        description="Give back the light the clamp removes near corners: short rays from "
+                    "the surfaces seen find what lies within the clamp distance, and their "
+                    "light is added without the blotches (Kollig and Keller 2004)")
     motion_instants: IntProperty(
         name="Motion Instants", default=8, min=2, max=64,
         description="Instants the shutter is split into when motion blur is on (placed "

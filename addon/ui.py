@@ -125,6 +125,7 @@ class MDLC_PT_sampling(_MDLCPanel, bpy.types.Panel):
         layout.use_property_split = True
         layout.prop(s, "method")
         layout.prop(s, "eye_samples")
+        layout.prop(s, "edge_samples")
         layout.prop(s, "volume_samples")
         row = layout.row()
         row.active = context.scene.render.use_motion_blur
@@ -177,6 +178,7 @@ class MDLC_PT_sampling_indirect(_MDLCPanel, bpy.types.Panel):
         sub.active = s.indirect_paths > 0
         sub.prop(s, "indirect_bounces", text="Bounces")
         sub.prop(s, "indirect_clamp", text="Clamp")
+        sub.prop(s, "indirect_compensation", text="Compensate Clamp")
 
 
 class MDLC_PT_pixel_filter(_MDLCPanel, bpy.types.Panel):

@@ -1,4 +1,4 @@
-"""Interiors lit through a window (scenes/interiors.py: the sun room, and
+"""Interiors lit through a window (scenes/rooms.py: the sun room, and
 the sky room with its glossy floor), 4 diffuse bounces: MDLC's indirect
 light against a converged Cycles reference, and Cycles' own sample sweep,
 all timed in one run.
@@ -23,20 +23,21 @@ import sys
 import time
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path[:0] = [os.path.join(REPO, "blender_tests"), os.path.join(REPO, "core"),
+sys.path[:0] = [REPO, os.path.join(REPO, "blender_tests"), os.path.join(REPO, "core"),
                 os.path.join(REPO, "scenes"), os.path.join(REPO, "tools")]
 
 import numpy as np  # noqa: E402
 
 import bpy  # noqa: E402
 import harness  # noqa: E402
-import interiors  # noqa: E402
+import rooms  # noqa: E402
 import provenance  # noqa: E402
 import reference_cache  # noqa: E402
+from addon.engine import last_render  # noqa: E402
 
 BOUNCES = 4
-SCENES = {"sun": ("sun room (sun through a window, diffuse)", interiors.sun_room),
-          "sky": ("sky room (forest.exr through a window, glossy floor)", interiors.sky_room)}
+SCENES = {"sun": ("sun room (sun through a window, diffuse)", rooms.sun_room),
+          "sky": ("sky room (forest.exr through a window, glossy floor)", rooms.sky_room)}
 
 
 def build(name, res):
@@ -45,8 +46,9 @@ def build(name, res):
 
 def reference(name, res, spp):
     """Cycles at spp samples, seed 7 (RGB, cached)."""
+    builders = (rooms._material, rooms._box, rooms._room, rooms._black_world, SCENES[name][1])
     parts = ("interiors", name, tuple(res), spp, BOUNCES, bpy.app.version_string,
-             inspect.getsource(interiors), inspect.getsource(harness.render_cycles))
+             [inspect.getsource(f) for f in builders], inspect.getsource(harness.render_cycles))
 
     def compute():
         scene = build(name, res)
@@ -66,11 +68,131 @@ def timed(fn):
     return out, time.perf_counter() - t0
 
 
+def render_mdlc(scene, **changed):
+    """MDLC with the add-on's defaults and `changed`: (image, seconds, stats)."""
+    settings = dict(harness.addon_defaults(), indirect_bounces=BOUNCES, method="MDLC",
+                    **changed)
+    img, t = timed(lambda: harness.render_mdlc(scene, **settings)["Combined"])
+    return img, t, last_render["stats"]
+
+
+def mdlc_series(quick):
+    """(series, label, changed settings) of the MDLC renders: the clamp
+    with and without compensation, then light paths."""
+    clamps = (0.01, 0.1) if quick else (0.01, 0.03, 0.1, 0.2)
+    out = [("clamp, no compensation", f"clamp {c:g}",
+            dict(indirect_clamp=c, indirect_compensation=False)) for c in clamps]
+    out += [("clamp + compensation", f"clamp {c:g}",
+             dict(indirect_clamp=c, indirect_compensation=True)) for c in clamps]
+    paths = (10000, 30000) if quick else (30000, 100000, 300000, 1000000)
+    out += [("light paths (defaults)", f"{p:,} paths", dict(indirect_paths=p)) for p in paths]
+    return out
+
+
+def measure(name, res, ref_spp, quick):
+    ref = reference(name, res, ref_spp)
+    scene = build(name, res)
+    rows, images = [], {}
+    for spp in ((16, 64) if quick else (64, 256, 1024)):
+        img, t = timed(lambda: harness.render_cycles(scene, spp, seed=0,
+                                                     bounces=BOUNCES)["Combined"])
+        rows.append(dict(series="Cycles", label=f"{spp} spp", t=t, **metrics(img, ref)))
+        images["cycles"] = (f"Cycles {spp} spp", img)
+    render_mdlc(scene, indirect_paths=1000)  # compile and warm up
+    for series, label, changed in mdlc_series(quick):
+        img, t, stats = render_mdlc(scene, **changed)
+        px = res[0] * res[1]
+        rows.append(dict(series=series, label=label, t=t, vpls=stats.vpls,
+                         gathers=stats.gather_points / px, cut=stats.cut_pairs / px,
+                         memory=stats.peak_memory / 2 ** 20, **metrics(img, ref)))
+    defaults = harness.addon_defaults()
+    before, t, _ = render_mdlc(scene, indirect_clamp=0.01, indirect_compensation=False,
+                               indirect_paths=10000)
+    images["before"] = ("MDLC before (10,000 paths, clamp 0.01)", before)
+    after, t, _ = render_mdlc(scene)
+    images["after"] = (f"MDLC defaults ({defaults['indirect_paths']:,} paths, clamp "
+                       f"{defaults['indirect_clamp']:g}, compensated)", after)
+    return dict(name=name, title=SCENES[name][0], rows=rows, ref=ref, images=images)
+
+
+def tone(img, scale):
+    """Display encoding of linear RGB: exposure `scale`, clipped, gamma 2.2."""
+    return np.clip(img[..., :3] * scale, 0.0, 1.0) ** (1.0 / 2.2)
+
+
+def pictures(result, path):
+    """Reference, Cycles, MDLC before and after, and after's difference to
+    the reference (blurred over 5x5 pixels, +-25%)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    ref = result["ref"]
+    scale = 0.5 / max(float(np.percentile(ref.mean(axis=-1), 90)), 1e-9)
+    panels = [("Cycles reference", ref)] + [result["images"][k] for k in
+                                            ("cycles", "before", "after")]
+    fig, axes = plt.subplots(1, 5, figsize=(17, 3.0), dpi=100)
+    for ax, (title, img) in zip(axes, panels):
+        ax.imshow(tone(img, scale))
+        ax.set_title(title, fontsize=8)
+        ax.axis("off")
+    after = result["images"]["after"][1][..., :3].mean(axis=-1)
+    r = ref.mean(axis=-1)
+    blur = [np.lib.stride_tricks.sliding_window_view(np.pad(a, 2, mode="edge"), (5, 5))
+            .mean(axis=(-1, -2)) for a in (after, r)]
+    diff = (blur[0] - blur[1]) / np.maximum(blur[1], 1e-9)
+    im = axes[4].imshow(diff, cmap="RdBu_r", vmin=-0.25, vmax=0.25)
+    axes[4].set_title("MDLC defaults - reference, relative (5x5 mean)", fontsize=8)
+    axes[4].axis("off")
+    fig.colorbar(im, ax=axes[4], fraction=0.04)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def chart(result, path):
+    """Relative RMSE against time, log-log, per series."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7, 4.5), dpi=110)
+    series = list(dict.fromkeys(r["series"] for r in result["rows"]))
+    for name, marker in zip(series, ("o-", "s--", "^-", "d-", "v-")):
+        pts = [r for r in result["rows"] if r["series"] == name]
+        ax.plot([r["t"] for r in pts], [100 * r["rmse"] for r in pts], marker, label=name)
+        for r in pts:
+            ax.annotate(r["label"], (r["t"], 100 * r["rmse"]), fontsize=7,
+                        textcoords="offset points", xytext=(4, 3))
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("render time, s (wall, this machine, this run)")
+    ax.set_ylabel("relative RMSE against the reference, %")
+    ax.set_title(result["title"], fontsize=9)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def table(result):
+    lines = ["| engine / series | setting | time s | rel. RMSE | mean rel. error | blotches "
+             "| energy | VPLs | gather pts / px | cut / px | peak MiB |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in result["rows"]:
+        extra = (f"{r['vpls']:,} | {r['gathers']:.1f} | {r['cut']:,.0f} | {r['memory']:,.0f}"
+                 if "vpls" in r else "| | |")
+        lines.append(f"| {r['series']} | {r['label']} | {r['t']:.2f} | {100 * r['rmse']:.2f}% "
+                     f"| {100 * r['error']:.2f}% | {100 * r['blotches']:.3f}% "
+                     f"| {r['energy']:.4f} | {extra} |")
+    return lines
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--size", type=int, nargs=2, default=(160, 120))
     ap.add_argument("--ref-spp", type=int, default=16384)
     ap.add_argument("--scenes", nargs="+", default=list(SCENES), choices=list(SCENES))
+    ap.add_argument("--quick", action="store_true", help="fewer renders, for a smoke test")
     ap.add_argument("--reference-only", action="store_true",
                     help="compute (or check) the cached references and stop")
     args = ap.parse_args(argv)
@@ -82,6 +204,26 @@ def main(argv=None):
               f"{time.perf_counter() - t0:.1f} s", flush=True)
     if args.reference_only:
         return
+    images = os.path.join(REPO, "docs", "images")
+    os.makedirs(images, exist_ok=True)
+    lines = ["# Interiors: indirect light without blotches", "",
+             f"{provenance.written_by('tools/interiors.sh', argv)}, {res[0]}x{res[1]} pixels, "
+             f"{BOUNCES} diffuse bounces, no caustics. Reference: Cycles {args.ref_spp} spp "
+             "(seed 7, cached). Relative RMSE: RMS of the difference over the reference's "
+             "mean; blotches: share of pixels brighter than 2x the reference (the pixel and "
+             "its 3x3 mean); energy: total RGB over the reference's; time: wall seconds of "
+             "the render, export included, all renders in this run. VPLs, gather points "
+             "and cut pairs per pixel and peak memory from the render's statistics.", ""]
+    for name in args.scenes:
+        result = measure(name, res, args.ref_spp, args.quick)
+        for r in result["rows"]:
+            print(r, flush=True)
+        pictures(result, os.path.join(images, f"interiors_{name}.png"))
+        chart(result, os.path.join(images, f"interiors_{name}_chart.png"))
+        lines += [f"## {result['title']}", "", f"![pictures](images/interiors_{name}.png)", "",
+                  f"![relative RMSE against time](images/interiors_{name}_chart.png)", ""]
+        lines += table(result) + [""]
+    provenance.write_doc("interiors.md", lines)
 
 
 if __name__ == "__main__":

@@ -75,7 +75,9 @@ class RenderSettings:
     updates and cancel checks; light_passes: also split the light into
     Cycles' diffuse, glossy, transmission and volume passes (passes.py);
     volume_samples: distance samples (volume gather points) per eye-ray
-    segment through media."""
+    segment through media; edge_samples: eye samples of the pixels a first
+    pass finds on high-contrast edges (renderer/schedule.py), rendered
+    again with them (0, or no more than eye_samples: no second pass)."""
     method: str = "MDLC"
     exact_below: int = 512
     cut: CutSettings = field(default_factory=CutSettings)
@@ -92,3 +94,4 @@ class RenderSettings:
     seed: int = 0
     light_passes: bool = False
     volume_samples: int = 8
+    edge_samples: int = 0

@@ -31,7 +31,7 @@ import numpy as np
 
 from ..bsdf.materials import MaterialTable
 from ..cuts.pair_terms import spot_attenuation, spread_attenuation
-from ..sampling import cone_directions, cosine_hemisphere, rng, to_frames
+from ..sampling import cone_directions, cosine_hemisphere, rng, sobol_02, to_frames
 from ..scene import LUMINANCE
 from ..settings import VPLSettings
 from ..trace.geometry import Geometry
@@ -79,6 +79,19 @@ def light_power(lights: LightPoints, scene_radius: float, cone_cos: np.ndarray) 
     return lights.intensity * scale[:, None]
 
 
+def emission_uniforms(count: int, gen) -> np.ndarray:
+    """(count, 2) uniforms for the rays' positions and directions: a
+    digit-scrambled (0, 2)-net (sampling.sobol_02) in random order, so the
+    rays through a small window of a large sun disk are as many as its area
+    says (random points let that count vary by 1 / sqrt(count through it))
+    and the order does not pair with the light picked (stratified by index)."""
+    x, y = sobol_02(count)
+    mask = gen.integers(0, 1 << 32, 2, dtype=np.uint64)
+    u = np.stack([x ^ mask[0], y ^ mask[1]], axis=1).astype(np.float64)
+    u = (u + gen.random((count, 2))) * (1.0 / 2.0 ** 32)
+    return u[gen.permutation(count)]
+
+
 def emit_rays(lights: LightPoints, count: int, centre: np.ndarray, radius: float, gen):
     """`count` rays leaving the lights: (origins, directions, flux (count, 3),
     light point of each), each ray's flux estimate divided by count (their
@@ -90,7 +103,7 @@ def emit_rays(lights: LightPoints, count: int, centre: np.ndarray, radius: float
     pick = (np.arange(count) + gen.random(count)) / count * cdf[-1]
     li = np.minimum(np.searchsorted(cdf, pick, side="right"), len(lights) - 1)
     flux = power[li] * (cdf[-1] / (count * np.maximum(lum[li], 1e-300)))[:, None]
-    u = gen.random((count, 2))
+    u = emission_uniforms(count, gen)
     kind = lights.kind[li]
     origin = lights.position[li].copy()
     # OMNI: the whole sphere, or a spot's cone (its solid angle is in `power`).

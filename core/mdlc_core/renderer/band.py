@@ -91,12 +91,12 @@ class BandResult:
 
 
 def _light_sum(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.ndarray,
-               n: int) -> dict:
+               n: int, spp: int, seed: int) -> dict:
     """The sum over pairs for the band's gather points `points` (of
     pixels `slot`, filter weights `weight`); per-pixel rgb, cut pairs,
     error bound (luminance) and shadow rays, per-pixel light groups (n, G,
     3) and light passes (n, passes.SLOTS, 3) or None, and the thread
-    seconds."""
+    seconds; spp and seed the pass's eye samples per pixel and seed."""
     t0 = time.perf_counter()
     method = p.settings.method if p.tree is not None else "EXACT"
     floor = p.settings.cut.floor
@@ -109,7 +109,7 @@ def _light_sum(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight
                     groups=np.zeros((n, k, 3)) if k else None,
                     passes=np.zeros((n, SLOTS, 3)) if passes else None, seconds=seconds)
     if method == "MDLC":
-        out = _mdlc(p, points, slot, weight, n, seconds)
+        out = _mdlc(p, points, slot, weight, n, seconds, spp, seed)
     else:  # one result per gather point
         if method == "EXACT":
             res = shade_exact(points, p.light_arrays, p.tracer, k, passes, p.media)
@@ -133,7 +133,7 @@ def _per_pixel(res: CutResult, index: np.ndarray, n: int) -> dict:
 
 
 def _mdlc(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.ndarray,
-          n: int, seconds: dict) -> dict:
+          n: int, seconds: dict, spp: int, seed: int) -> dict:
     """MDLC's sum for the band: one cut per pixel from the trees of light
     points that always exist, and, when some exist at one time instant
     only, one cut per pixel and instant from those instants' trees, whose
@@ -150,7 +150,6 @@ def _mdlc(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.
     # eye samples) (1 for surfaces alone). Measured in fog (test_volume.py:
     # 100% of pixels within 2 x error_ratio, p99 <= 3.0%, against p99 <= 1.7%
     # and cuts 1.2-1.9x as large with pixel_pairs alone).
-    spp = max(1, st.eye_samples)
     pixel_pairs = st.cut.pixel_pairs * np.sqrt(np.maximum(1.0, np.bincount(slot, minlength=n) / spp))
     out = None
     for pixels in _size_classes(slot, n):
@@ -162,7 +161,7 @@ def _mdlc(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.
             local[pixels] = np.arange(len(pixels))
             keep = np.nonzero(local[slot] >= 0)[0]
             sub, sub_slot = points.subset(keep), local[slot[keep]]
-        gather = build_gather_trees(sub, sub_slot, len(pixels), p.normal_scale, st.seed)
+        gather = build_gather_trees(sub, sub_slot, len(pixels), p.normal_scale, seed)
         seconds["gather_trees"] = seconds.get("gather_trees", 0.0) + time.perf_counter() - t0
         res = shade_cuts(sub, gather, floor[pixels], p.light_arrays, p.light_nodes, p.tracer,
                          st.cut, np.broadcast_to(always, (len(pixels), len(always))),
@@ -177,7 +176,7 @@ def _mdlc(p: PreparedScene, points: ShadingPoints, slot: np.ndarray, weight: np.
         groups, group = np.unique(key[order], return_inverse=True)
         sub = points.subset(order)
         t1 = time.perf_counter()
-        gather = build_gather_trees(sub, group, len(groups), p.normal_scale, st.seed)
+        gather = build_gather_trees(sub, group, len(groups), p.normal_scale, seed)
         seconds["gather_trees"] += time.perf_counter() - t1
         at, pixel = groups % instants, groups // instants
         roots = np.where(tree.root_time[None, :] == at[:, None],
@@ -210,14 +209,17 @@ def _size_classes(slot: np.ndarray, n: int) -> list[np.ndarray]:
     return [np.nonzero(lit & (size == c))[0] for c in np.unique(size[lit])]
 
 
-def shade_band(p: PreparedScene, px: np.ndarray, py: np.ndarray) -> BandResult:
-    """Render the pixels (px, py); returns per-pixel sums for the passes."""
+def shade_band(p: PreparedScene, px: np.ndarray, py: np.ndarray, spp: int | None = None,
+               seed: int | None = None) -> BandResult:
+    """Render the pixels (px, py) with spp eye samples each and the
+    patterns of `seed` (default: the settings'); returns per-pixel sums for
+    the passes."""
     t0 = time.perf_counter()
-    spp = max(1, p.settings.eye_samples)
-    x, y, slot, weight = pixel_sample_positions(px, py, spp, p.filter, p.settings.seed)
+    spp = max(1, p.settings.eye_samples if spp is None else spp)
+    seed = p.settings.seed if seed is None else seed
+    x, y, slot, weight = pixel_sample_positions(px, py, spp, p.filter, seed)
     # Only a camera with depth of field samples the lens, only a scene
     # with motion the shutter.
-    seed = p.settings.seed
     lens = lens_samples(px, py, spp, seed) if p.scene.camera.has_lens else None
     instants = p.scene.time_instants
     when = time_samples(px, py, spp, instants, seed) if instants > 1 else None
@@ -259,7 +261,7 @@ def shade_band(p: PreparedScene, px: np.ndarray, py: np.ndarray) -> BandResult:
         order = np.argsort(gather_slot, kind="stable")  # gather trees want pixel order
         points, gather_slot, gather_weight = (points.subset(order), gather_slot[order],
                                               gather_weight[order])
-    lights_sum = _light_sum(p, points, gather_slot, gather_weight, n)
+    lights_sum = _light_sum(p, points, gather_slot, gather_weight, n, spp, seed)
     shapes, shape_group = emitted_radiance(p.shapes, s.origin, s.direction, s.t)
     # The background seen directly (unless the film is transparent) and
     # in mirrors and through glass.

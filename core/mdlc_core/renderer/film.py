@@ -38,6 +38,7 @@ class RenderStats:
     shadow_rays: int = 0  # all shadow rays, VPL tracing excluded
     cut_pairs: int = 0  # pairs in the cuts (every pair for EXACT)
     max_cut: int = 0  # largest cut of a pixel (MDLC) or gather point (LIGHTCUTS)
+    edge_pixels: int = 0  # pixels the edge pass rendered again (RenderSettings.edge_samples)
     seconds: dict = field(default_factory=dict)
     """Wall time per stage of preparation and the whole render ("shade")."""
     core_seconds: dict = field(default_factory=dict)
@@ -169,7 +170,13 @@ class Film:
     def add(self, a: int, b: int, res: BandResult) -> None:
         """Write the band of pixels [a, b) into the passes and its counts
         into the stats."""
-        sl = slice(a, b)
+        self.write(slice(a, b), res)
+        self.stats.pixels += b - a
+
+    def write(self, sl, res: BandResult) -> None:
+        """Write a band's pixels `sl` (a slice or indices) into the passes,
+        replacing what they held, and add its counts to the stats (except
+        pixels)."""
         for key, arr in self.flat.items():
             arr[sl] = getattr(res, key)
             _count_nonfinite(self.stats, PASS_OF[key], arr[sl])
@@ -181,7 +188,6 @@ class Film:
         _count_nonfinite(self.stats, "combined", self.alpha[sl])
         _count_nonfinite(self.stats, "depth", self.depth[sl])
         stats = self.stats
-        stats.pixels += b - a
         stats.gather_points += int(res.gathers.sum())
         stats.eye_rays += res.eye_rays
         stats.cut_pairs += int(res.cut.sum())

@@ -10,7 +10,7 @@ on a factory scene whose cube and light they remove.
              strength 3) and nothing else; its floor glossy (Principled,
              roughness 0.3, specular 0.5), the rest diffuse.
 
-    import interiors; scene = interiors.sun_room(bpy.context.scene)
+    import rooms; scene = rooms.sun_room(bpy.context.scene)
 
 Walls are 0.2 m thick boxes, so the window has reveals and the room
 leaks no light at its corners."""
