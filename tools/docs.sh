@@ -3,6 +3,7 @@
 # docs/benchmarks.md and docs/mdlc.md (tools/benchmarks.sh), docs/speed_accuracy.md
 # (tools/speed_accuracy.sh), docs/defaults.md (tools/defaults_sweep.sh),
 # docs/motion_blur.md (tools/motion_blur.sh), docs/volumes.md (tools/volumes.sh),
+# docs/interiors.md (tools/interiors.sh),
 # docs/denoise.md (tools/denoise_compare.sh),
 # docs/validation.md (tools/validate_cycles.py), docs/viewport.md and the
 # Properties screenshots (tools/blender_lane.sh, real Blender), with their
@@ -14,6 +15,7 @@ HERE="$(dirname "${BASH_SOURCE[0]}")"
 "$HERE/defaults_sweep.sh"
 "$HERE/motion_blur.sh"
 "$HERE/volumes.sh"
+"$HERE/interiors.sh"
 "$HERE/denoise_compare.sh"
 source "$HERE/env.sh"
 python "$HERE/validate_cycles.py"

@@ -77,16 +77,23 @@ def render_mdlc(scene, **changed):
 
 
 def mdlc_series(quick):
-    """(series, label, changed settings) of the MDLC renders: the clamp
-    with and without compensation, then light paths."""
-    clamps = (0.01, 0.1) if quick else (0.01, 0.03, 0.1, 0.2)
+    """(series, label, changed settings) of the MDLC renders, each series
+    varying one setting of the add-on's defaults: the clamp with and
+    without compensation, light paths, edge samples."""
+    clamps = (0.01, 0.1) if quick else (0.01, 0.05, 0.1, 0.2)
     out = [("clamp, no compensation", f"clamp {c:g}",
             dict(indirect_clamp=c, indirect_compensation=False)) for c in clamps]
     out += [("clamp + compensation", f"clamp {c:g}",
              dict(indirect_clamp=c, indirect_compensation=True)) for c in clamps]
     paths = (10000, 30000) if quick else (30000, 100000, 300000, 1000000)
-    out += [("light paths (defaults)", f"{p:,} paths", dict(indirect_paths=p)) for p in paths]
+    out += [("light paths", f"{p:,} paths", dict(indirect_paths=p)) for p in paths]
+    edges = (0, 64) if quick else (0, 64, 128, 256)
+    out += [("edge samples", f"edge {e}", dict(edge_samples=e)) for e in edges]
     return out
+
+
+BEFORE = dict(indirect_clamp=0.01, indirect_compensation=False, edge_samples=0)
+BEFORE_LABEL = "MDLC before (clamp 0.01, no compensation, no edge pass)"
 
 
 def measure(name, res, ref_spp, quick):
@@ -97,21 +104,18 @@ def measure(name, res, ref_spp, quick):
         img, t = timed(lambda: harness.render_cycles(scene, spp, seed=0,
                                                      bounces=BOUNCES)["Combined"])
         rows.append(dict(series="Cycles", label=f"{spp} spp", t=t, **metrics(img, ref)))
-        images["cycles"] = (f"Cycles {spp} spp", img)
+        images["cycles"] = (f"Cycles {spp} spp ({t:.0f} s)", img)
     render_mdlc(scene, indirect_paths=1000)  # compile and warm up
-    for series, label, changed in mdlc_series(quick):
+    px = res[0] * res[1]
+    runs = [("MDLC defaults", "defaults", {}), ("MDLC before", "before", BEFORE)]
+    for series, label, changed in runs + mdlc_series(quick):
         img, t, stats = render_mdlc(scene, **changed)
-        px = res[0] * res[1]
         rows.append(dict(series=series, label=label, t=t, vpls=stats.vpls,
                          gathers=stats.gather_points / px, cut=stats.cut_pairs / px,
                          memory=stats.peak_memory / 2 ** 20, **metrics(img, ref)))
-    defaults = harness.addon_defaults()
-    before, t, _ = render_mdlc(scene, indirect_clamp=0.01, indirect_compensation=False,
-                               indirect_paths=10000)
-    images["before"] = ("MDLC before (10,000 paths, clamp 0.01)", before)
-    after, t, _ = render_mdlc(scene)
-    images["after"] = (f"MDLC defaults ({defaults['indirect_paths']:,} paths, clamp "
-                       f"{defaults['indirect_clamp']:g}, compensated)", after)
+        if label in ("defaults", "before"):
+            title = (BEFORE_LABEL if label == "before" else "MDLC defaults") + f" ({t:.0f} s)"
+            images[label] = (title, img)
     return dict(name=name, title=SCENES[name][0], rows=rows, ref=ref, images=images)
 
 
@@ -129,18 +133,18 @@ def pictures(result, path):
     ref = result["ref"]
     scale = 0.5 / max(float(np.percentile(ref.mean(axis=-1), 90)), 1e-9)
     panels = [("Cycles reference", ref)] + [result["images"][k] for k in
-                                            ("cycles", "before", "after")]
+                                            ("cycles", "before", "defaults")]
     fig, axes = plt.subplots(1, 5, figsize=(17, 3.0), dpi=100)
     for ax, (title, img) in zip(axes, panels):
-        ax.imshow(tone(img, scale))
+        ax.imshow(tone(img, scale)[::-1])  # row 0 is the bottom
         ax.set_title(title, fontsize=8)
         ax.axis("off")
-    after = result["images"]["after"][1][..., :3].mean(axis=-1)
+    after = result["images"]["defaults"][1][..., :3].mean(axis=-1)
     r = ref.mean(axis=-1)
     blur = [np.lib.stride_tricks.sliding_window_view(np.pad(a, 2, mode="edge"), (5, 5))
             .mean(axis=(-1, -2)) for a in (after, r)]
     diff = (blur[0] - blur[1]) / np.maximum(blur[1], 1e-9)
-    im = axes[4].imshow(diff, cmap="RdBu_r", vmin=-0.25, vmax=0.25)
+    im = axes[4].imshow(diff[::-1], cmap="RdBu_r", vmin=-0.25, vmax=0.25)
     axes[4].set_title("MDLC defaults - reference, relative (5x5 mean)", fontsize=8)
     axes[4].axis("off")
     fig.colorbar(im, ax=axes[4], fraction=0.04)
@@ -156,7 +160,7 @@ def chart(result, path):
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(7, 4.5), dpi=110)
     series = list(dict.fromkeys(r["series"] for r in result["rows"]))
-    for name, marker in zip(series, ("o-", "s--", "^-", "d-", "v-")):
+    for name, marker in zip(series, ("o-", "*", "x", "s--", "^-", "d-", "v-")):
         pts = [r for r in result["rows"] if r["series"] == name]
         ax.plot([r["t"] for r in pts], [100 * r["rmse"] for r in pts], marker, label=name)
         for r in pts:
@@ -172,6 +176,18 @@ def chart(result, path):
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def summary(result):
+    """The acceptance figures: MDLC's defaults against Cycles at 1024 spp."""
+    rows = {(r["series"], r["label"]): r for r in result["rows"]}
+    ours, cycles = rows[("MDLC defaults", "defaults")], rows.get(("Cycles", "1024 spp"))
+    if cycles is None:
+        return []
+    return [f"MDLC's defaults: relative RMSE {100 * ours['rmse']:.2f}% in {ours['t']:.1f} s, "
+            f"Cycles at 1024 spp {100 * cycles['rmse']:.2f}% in {cycles['t']:.1f} s "
+            f"({ours['t'] / cycles['t']:.2f}x its time); blotches "
+            f"{100 * ours['blotches']:.3f}% of pixels, energy {ours['energy']:.4f}.", ""]
 
 
 def table(result):
@@ -213,7 +229,24 @@ def main(argv=None):
              "mean; blotches: share of pixels brighter than 2x the reference (the pixel and "
              "its 3x3 mean); energy: total RGB over the reference's; time: wall seconds of "
              "the render, export included, all renders in this run. VPLs, gather points "
-             "and cut pairs per pixel and peak memory from the render's statistics.", ""]
+             "and cut pairs per pixel and peak memory from the render's statistics.", "",
+             "What removes the blotches and keeps the light (README, Settings):", "",
+             "- **Clamp with compensation** (Kollig and Keller 2004; "
+             "core/mdlc_core/gather/compensation.py). A VPL lights a point at distance d "
+             "with 1 / max(d^2, c^2), c = clamp x the scene's half-diagonal: no blotches, "
+             "but the light surfaces closer than c exchange is lost. Each surface gather "
+             "point traces one cosine ray of length c. A hit y becomes one more gather "
+             "point of the pixel, weighted by (1 - d^2 / c^2) and seeing light of one "
+             "bounce fewer, so the estimator stays unbiased for diffuse surfaces "
+             "(core/tests/test_indirect.py: the integrating sphere with clamp 0.6 loses "
+             "13% of its indirect light without, none within 0.6% with). Glossy lobes "
+             "keep the clamp's bias.",
+             "- **Edge pass** (core/mdlc_core/renderer/schedule.py). Pixels whose 3x3 "
+             "neighbourhood spans more than 3x after the first pass (the sun patch, the "
+             "window frame) are rendered again with Edge Samples eye rays.",
+             "- **Stratified light paths** (core/mdlc_core/lights/vpl.py). Paths leave the "
+             "lights from a scrambled (0, 2)-net, so the number of sun paths that pass "
+             "the window does not vary from render to render.", ""]
     for name in args.scenes:
         result = measure(name, res, args.ref_spp, args.quick)
         for r in result["rows"]:
@@ -222,7 +255,7 @@ def main(argv=None):
         chart(result, os.path.join(images, f"interiors_{name}_chart.png"))
         lines += [f"## {result['title']}", "", f"![pictures](images/interiors_{name}.png)", "",
                   f"![relative RMSE against time](images/interiors_{name}_chart.png)", ""]
-        lines += table(result) + [""]
+        lines += summary(result) + table(result) + [""]
     provenance.write_doc("interiors.md", lines)
 
 
