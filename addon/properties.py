@@ -76,7 +76,7 @@ class MDLCSceneSettings(bpy.types.PropertyGroup):
         name="Indirect Bounces", default=4, min=1, max=64,
         description="Most diffuse bounces of indirect light (as Cycles' Diffuse bounces)")
     indirect_clamp: FloatProperty(
-        name="Indirect Clamp", default=0.05, min=0.0, max=1.0, precision=3,
+        name="Indirect Clamp", default=0.02, min=0.0, max=1.0, precision=3,
         description="Distance under which a virtual point light stops brightening, as a "
                     "fraction of the scene's half-diagonal: larger removes bright blotches "
                     "near corners and darkens them slightly")

@@ -59,15 +59,21 @@ def test_transparent_film_alpha_is_coverage(scene):
     assert ((edge > 0) & (edge < 1)).any()  # antialiased silhouette
 
 
-def test_border_renders_the_same_pixels(scene):
-    full = harness.render_mdlc(scene, eye_samples=4)["Combined"]
+@pytest.mark.parametrize("edge_samples", [0, 128])
+def test_border_renders_the_same_pixels(scene, edge_samples):
+    """A border renders its pixels as the full frame does. With the edge
+    pass, the border's outermost pixels may differ: their neighbourhood,
+    which decides whether they are edges, is cut off."""
+    full = harness.render_mdlc(scene, eye_samples=4, edge_samples=edge_samples)["Combined"]
     r = scene.render
     r.use_border, r.use_crop_to_border = True, True
     r.border_min_x, r.border_max_x, r.border_min_y, r.border_max_y = 0.25, 0.75, 0.2, 0.6
-    part = harness.render_mdlc(scene, eye_samples=4)["Combined"]
+    part = harness.render_mdlc(scene, eye_samples=4, edge_samples=edge_samples)["Combined"]
     x0, x1, y0, y1 = int(0.25 * 96), int(0.75 * 96), int(0.2 * 54), int(0.6 * 54)
     assert part.shape[:2] == (y1 - y0, x1 - x0)
-    assert np.allclose(part, full[y0:y1, x0:x1], atol=1e-5)
+    ring = 1 if edge_samples else 0
+    inner = (slice(ring, part.shape[0] - ring), slice(ring, part.shape[1] - ring))
+    assert np.allclose(part[inner], full[y0:y1, x0:x1][inner], atol=1e-5)
 
 
 def test_resolution_percentage(scene):
@@ -110,9 +116,11 @@ def test_cut_passes_bound_the_error(scene, method, per_pixel):
     vl.mdlc.use_pass_cut_size = vl.mdlc.use_pass_error_bound = True
     vl.mdlc.use_pass_gather_points = vl.mdlc.use_pass_shadow_rays = True
     # 600 area points: above the light count under which the cuts sum exactly.
+    # (No edge pass: every pixel keeps its 4 gather points.)
     cuts = harness.render_mdlc(scene, eye_samples=4, method=method, max_cut=40,
-                               area_light_samples=600)
-    exact = harness.render_mdlc(scene, eye_samples=4, method="EXACT", area_light_samples=600)
+                               area_light_samples=600, edge_samples=0)
+    exact = harness.render_mdlc(scene, eye_samples=4, method="EXACT", area_light_samples=600,
+                                edge_samples=0)
     h, w = 54, 96
     mid = (slice(h // 2 - 5, h // 2 + 5), slice(w // 2 - 5, w // 2 + 5))
     assert np.allclose(cuts["Gather Points"][mid], 4) and cuts["Gather Points"][0, 0] == 0

@@ -76,10 +76,11 @@ def render_mdlc(scene, **changed):
     return img, t, last_render["stats"]
 
 
-def mdlc_series(quick):
+def mdlc_series(quick, name):
     """(series, label, changed settings) of the MDLC renders, each series
     varying one setting of the add-on's defaults: the clamp with and
-    without compensation, light paths, edge samples."""
+    without compensation, light paths, edge samples, and for the sky room
+    the world's directions (few of them pass the window)."""
     clamps = (0.01, 0.1) if quick else (0.01, 0.05, 0.1, 0.2)
     out = [("clamp, no compensation", f"clamp {c:g}",
             dict(indirect_clamp=c, indirect_compensation=False)) for c in clamps]
@@ -89,6 +90,9 @@ def mdlc_series(quick):
     out += [("light paths", f"{p:,} paths", dict(indirect_paths=p)) for p in paths]
     edges = (0, 64) if quick else (0, 64, 128, 256)
     out += [("edge samples", f"edge {e}", dict(edge_samples=e)) for e in edges]
+    if name == "sky":
+        worlds = (4096,) if quick else (1024, 4096, 16384)
+        out += [("world directions", f"world {n}", dict(world_samples=n)) for n in worlds]
     return out
 
 
@@ -108,7 +112,7 @@ def measure(name, res, ref_spp, quick):
     render_mdlc(scene, indirect_paths=1000)  # compile and warm up
     px = res[0] * res[1]
     runs = [("MDLC defaults", "defaults", {}), ("MDLC before", "before", BEFORE)]
-    for series, label, changed in runs + mdlc_series(quick):
+    for series, label, changed in runs + mdlc_series(quick, name):
         img, t, stats = render_mdlc(scene, **changed)
         rows.append(dict(series=series, label=label, t=t, vpls=stats.vpls,
                          gathers=stats.gather_points / px, cut=stats.cut_pairs / px,
