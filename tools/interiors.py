@@ -196,7 +196,7 @@ def summary(result):
 
 def table(result):
     lines = ["| engine / series | setting | time s | rel. RMSE | mean rel. error | blotches "
-             "| energy | VPLs | gather pts / px | cut / px | peak MiB |",
+             "| energy | VPLs | gather pts / px | cut / px | process peak MiB |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in result["rows"]:
         extra = (f"{r['vpls']:,} | {r['gathers']:.1f} | {r['cut']:,.0f} | {r['memory']:,.0f}"
@@ -233,7 +233,7 @@ def main(argv=None):
              "mean; blotches: share of pixels brighter than 2x the reference (the pixel and "
              "its 3x3 mean); energy: total RGB over the reference's; time: wall seconds of "
              "the render, export included, all renders in this run. VPLs, gather points "
-             "and cut pairs per pixel and peak memory from the render's statistics.", "",
+             "and cut pairs per pixel from the render's statistics; process peak MiB: the process's peak resident memory so far (it never falls, so the rows after the 1,000,000-path render repeat its peak).", "",
              "What removes the blotches and keeps the light (README, Settings):", "",
              "- **Clamp with compensation** (Kollig and Keller 2004; "
              "core/mdlc_core/gather/compensation.py). A VPL lights a point at distance d "
