@@ -27,12 +27,14 @@ the clamp's bias, and the ray from x to y ignores media.
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ..bsdf.materials import MaterialTable
 from ..sampling import cosine_hemisphere, to_frames
 from ..trace.geometry import Geometry
-from ..trace.shadow import terminator_offsets
+from ..trace.shadow import hit_terminators
 from ..trace.surface import surface_hits
 from ..trace.tracer import Tracer, offset_origins
 from .eye import hashed_uniforms
@@ -72,17 +74,12 @@ def _level(points: ShadingPoints, key: np.ndarray, geometry: Geometry,
     if lobes.white.any():
         lobe_weights += [lobes.f0, np.repeat(lobes.white[:, None], 3, axis=1)]
     coefficient = np.stack([carry * w for w in lobe_weights], axis=1)
-    cutoff = geometry.tri_terminator[tri].astype(np.float64)
+    terminator, cutoff = hit_terminators(geometry, tri, hu, hv, sh.geometric_normal)
     smooth = bool((cutoff > 0).any())
-    terminator = None
-    if smooth:
-        terminator = np.zeros((len(src), 3))
-        on = np.nonzero(cutoff > 0)[0]
-        terminator[on] = terminator_offsets(geometry, tri[on], hu[on], hv[on],
-                                            sh.geometric_normal[on])
     return ShadingPoints(sh.position, sh.normal, sh.geometric_normal, -d, lobes.alpha,
-                         coefficient, points.rep_set[src], points.time[src], terminator,
-                         cutoff if smooth else None, points.chain[src],
+                         coefficient, points.rep_set[src], points.time[src],
+                         terminator if smooth else None, cutoff if smooth else None,
+                         points.chain[src],
                          bounce_limit=points.bounce_limit[src] - 1), src
 
 
@@ -93,9 +90,7 @@ def compensation_points(points: ShadingPoints, key: np.ndarray, geometry: Geomet
     index into `points` of the gather point it descends from; key (P,) a
     64-bit key per point (the same in every band and process), bounces
     the VPL paths' most hits B. (None, empty) when there are none."""
-    limit = np.minimum(points.bounce_limit, bounces)
-    level = ShadingPoints(*(getattr(points, f) for f in ShadingPoints.__dataclass_fields__))
-    level.bounce_limit = limit
+    level = replace(points, bounce_limit=np.minimum(points.bounce_limit, bounces))
     found, origin = [], []
     level_key, level_origin = key, np.arange(len(points))
     for k in range(bounces):

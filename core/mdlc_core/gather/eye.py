@@ -24,7 +24,7 @@ from ..camera.pixel_filter import PixelFilter
 from ..passes import GLOSSY, NO_CHAIN, TRANSMISSION
 from ..sampling import rng, sobol_02
 from ..trace.geometry import Geometry
-from ..trace.shadow import terminator_offsets
+from ..trace.shadow import hit_terminators
 from ..trace.surface import surface_hits
 from ..trace.tracer import Tracer, offset_origins
 
@@ -294,13 +294,8 @@ class _Hits:
         self.emission_group[rows] = geometry.tri_group[tri]
         self.material[rows] = sh.material
         self.back[rows] = sh.back
-        cutoff = geometry.tri_terminator[tri].astype(np.float64)
-        self.cutoff[rows] = cutoff
-        self.terminator[rows] = 0.0
-        on = np.nonzero(cutoff > 0)[0]
-        if len(on):
-            self.terminator[rows[on]] = terminator_offsets(geometry, tri[on], u[on], v[on],
-                                                           sh.geometric_normal[on])
+        self.terminator[rows], self.cutoff[rows] = hit_terminators(geometry, tri, u, v,
+                                                                   sh.geometric_normal)
 
 
 def _follow_specular(geometry, materials, tracer, f: _Hits, o, d, t, hit, throughput,

@@ -54,3 +54,16 @@ def terminator_offsets(geometry: Geometry, tri, u, v, ng) -> np.ndarray:
     envelope = np.minimum(np.minimum(lift[0], lift[1]), lift[2])
     h = np.where(front, np.maximum(envelope, 0.5 * h), np.minimum(-envelope, 0.5 * h))
     return n * h[:, None]
+
+
+def hit_terminators(geometry: Geometry, tri, u, v, ng) -> tuple[np.ndarray, np.ndarray]:
+    """The shadow-terminator offset (K, 3) and its object's cutoff (K,) for
+    hits on triangles tri at barycentrics (u, v) with geometric normal ng
+    (as shaded): terminator_offsets where the cutoff is above 0 (the
+    object's Geometry Offset is on), else zero."""
+    cutoff = geometry.tri_terminator[tri].astype(np.float64)
+    offset = np.zeros((len(tri), 3))
+    on = np.nonzero(cutoff > 0)[0]
+    if len(on):
+        offset[on] = terminator_offsets(geometry, tri[on], u[on], v[on], ng[on])
+    return offset, cutoff
