@@ -25,13 +25,15 @@ import sys
 import time
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path[:0] = [os.path.join(REPO, "blender_tests"), os.path.join(REPO, "core")]
+sys.path[:0] = [os.path.join(REPO, "blender_tests"), os.path.join(REPO, "core"),
+                os.path.join(REPO, "scenes")]
 
 import numpy as np  # noqa: E402
 
 import bpy  # noqa: E402
 import harness  # noqa: E402
 import provenance  # noqa: E402
+import rooms  # noqa: E402
 
 
 
@@ -65,54 +67,10 @@ def environment(res):
     return scene
 
 
-def _box(name, lo, hi, material):
-    """An axis-aligned box from corner lo to corner hi (metres)."""
-    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-    bpy.ops.mesh.primitive_cube_add(size=1.0, location=tuple(0.5 * (lo + hi)))
-    ob = bpy.context.object
-    ob.name = name
-    ob.scale = tuple(hi - lo)
-    ob.data.materials.append(material)
-    return ob
-
-
 def interior(res):
-    """A 6 x 4 x 3 m room of 0.2 m walls, closed but for a 1.6 x 1.2 m window
-    in the +Y wall, the sun (strength 10) shining in through it onto the floor;
-    a table and a cupboard; the camera inside, looking at the lit patch and
-    the far corner."""
-    scene = harness.factory_scene(res)
-    bpy.data.objects.remove(bpy.data.objects["Cube"])
-    bpy.data.objects.remove(bpy.data.objects["Light"])
-    wall = harness.diffuse_material("Wall", (0.7, 0.7, 0.68))
-    floor = harness.diffuse_material("Floor", (0.5, 0.4, 0.3))
-    wood = harness.diffuse_material("Wood", (0.45, 0.3, 0.2))
-    t = 0.2
-    _box("Floor", (-3 - t, -2 - t, -t), (3 + t, 2 + t, 0), floor)
-    _box("Ceiling", (-3 - t, -2 - t, 3), (3 + t, 2 + t, 3 + t), wall)
-    _box("WallW", (-3 - t, -2, 0), (-3, 2, 3), wall)
-    _box("WallE", (3, -2, 0), (3 + t, 2, 3), wall)
-    _box("WallS", (-3, -2 - t, 0), (3, -2, 3), wall)
-    # The window wall (+Y): four pieces around a 1.6 x 1.2 m opening.
-    _box("WallN_left", (-3, 2, 0), (-0.8, 2 + t, 3), wall)
-    _box("WallN_right", (0.8, 2, 0), (3, 2 + t, 3), wall)
-    _box("WallN_below", (-0.8, 2, 0), (0.8, 2 + t, 1.0), wall)
-    _box("WallN_above", (-0.8, 2, 2.2), (0.8, 2 + t, 3), wall)
-    _box("Table", (-2.4, -1.2, 0), (-1.2, -0.2, 0.75), wood)
-    _box("Cupboard", (1.8, -1.9, 0), (2.9, -1.3, 1.8), wood)
-    sun = bpy.data.lights.new("Sun", "SUN")
-    sun.energy = 10.0
-    sun.angle = np.radians(0.5)
-    ob = bpy.data.objects.new("Sun", sun)
-    scene.collection.objects.link(ob)
-    ob.rotation_euler = (np.radians(-50), 0.0, np.radians(10))  # light along -Y and down
-    cam = scene.camera
-    cam.location = (-2.6, -1.7, 1.6)
-    cam.rotation_euler = (np.radians(72), 0.0, np.radians(-40))
-    cam.data.lens = 16.0
-    harness.replace_with_principled()
-    harness.diffuse_materials()
-    return scene
+    """scenes/rooms.py's sun room: a closed 6 x 4 x 3 m room, the sun
+    shining in through one window onto the floor."""
+    return rooms.sun_room(harness.factory_scene(res))
 
 
 def cornell(res):
