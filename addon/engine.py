@@ -40,13 +40,15 @@ def render_settings(scene, region) -> mdlc_core.RenderSettings:
         cut=CutSettings(error_ratio=s.error_ratio, floor=s.error_floor, max_cut=s.max_cut),
         indirect=VPLSettings(paths=s.indirect_paths, bounces=s.indirect_bounces,
                              clamp=s.indirect_clamp, seed=s.seed,
-                             compensation=s.indirect_compensation),
+                             compensation=s.indirect_compensation,
+                             importance=s.camera_importance),
         eye_samples=s.eye_samples, edge_samples=s.edge_samples,
         volume_samples=s.volume_samples, filter_type=kind,
         filter_width=width, region=region, seed=s.seed,
         lights=LightSampling(area=s.area_light_samples, sphere=s.sphere_light_samples,
                              sun=s.sun_samples, emission=s.emission_samples,
-                             world=s.world_samples, seed=s.seed))
+                             world=s.world_samples, seed=s.seed,
+                             world_importance=s.camera_importance))
 
 
 def preview_settings(scene) -> mdlc_core.RenderSettings:

@@ -85,6 +85,13 @@ class MDLCSceneSettings(bpy.types.PropertyGroup):
         description="Give back the light the clamp removes near corners: short rays from "
                     "the surfaces seen find what lies within the clamp distance, and their "
                     "light is added without the blotches (Kollig and Keller 2004)")
+    camera_importance: BoolProperty(
+        name="Where the Camera Looks", default=True,
+        description="Place the world's directions and the virtual point lights by the light "
+                    "the surfaces the camera sees receive from them (a room seen from "
+                    "inside, lit through a window), tracing up to 16 times Indirect Paths "
+                    "to make up for the lights dropped; unbiased (Georgiev and Slusallek "
+                    "2010). The viewport keeps them while its view moves")
     motion_instants: IntProperty(
         name="Motion Instants", default=8, min=2, max=64,
         description="Instants the shutter is split into when motion blur is on (placed "

@@ -163,6 +163,7 @@ class MDLC_PT_sampling_lights(_MDLCPanel, bpy.types.Panel):
         col.prop(s, "sun_samples", text="Sun")
         col.prop(s, "emission_samples", text="Emission")
         col.prop(s, "world_samples", text="World")
+        col.prop(s, "camera_importance")
 
 
 class MDLC_PT_sampling_indirect(_MDLCPanel, bpy.types.Panel):

@@ -35,13 +35,16 @@ class CutSettings:
 class LightSampling:
     """How many points each light becomes: the brightest light of each kind
     gets `area`, `sphere` or `sun` points, the others in proportion to their
-    power (at least 1)."""
+    power (at least 1). world_importance: choose the world's directions
+    by the light the surfaces the camera sees receive from them
+    (lights/importance.py; False: by the world's luminance alone)."""
     area: int = 64
     sphere: int = 16
     sun: int = 16
     emission: int = 1024  # for all emissive surfaces together, as many for emissive media
     world: int = 1024  # directions the world background becomes
     seed: int = 0
+    world_importance: bool = False
 
 
 @dataclass
@@ -52,12 +55,16 @@ class VPLSettings:
     (a small set on a 30 m ground plane, lit by forest.exr with 2 bounces,
     renders 1.5% darker than Cycles at 0.01 and 3.5% at 0.05);
     compensation: compensate the clamp's bias (gather/compensation.py;
-    False: the light it removes is lost)."""
+    False: the light it removes is lost); importance: keep VPLs in
+    proportion to what the camera sees of them and trace more paths to
+    make up (lights/importance.py; False: every path's VPLs, `paths`
+    paths)."""
     paths: int = 0
     bounces: int = 4
     clamp: float = 0.01
     seed: int = 0
     compensation: bool = False
+    importance: bool = False
 
 
 @dataclass

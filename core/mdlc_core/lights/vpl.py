@@ -173,10 +173,15 @@ def _scattered(fate, sc, origin, direction, flux, group, time, still, tracer, ti
 
 def trace_vpls(lights: LightPoints, geometry: Geometry, materials: MaterialTable,
                tracer: Tracer, settings: VPLSettings, time_instants: int = 1,
-               media=None) -> LightPoints:
+               media=None, accept=None) -> LightPoints:
     """VPLs for the scene's light points (none when paths or bounces is 0).
     With media (volume.tracing.MediaTracer), path segments scatter in them
     and leave volume VPLs (volume/paths.py).
+
+    accept: None, or a function of surface VPLs' (position, normal, RGB
+    intensity) returning the factor (N,) each one's intensity is scaled by,
+    0 to drop it (lights/importance.py thins VPLs the camera does not see);
+    paths continue either way.
 
     When geometry or lights move, each path is traced at one time instant
     (a moving light point's own, else one of the T in turn, its flux times
@@ -231,6 +236,11 @@ def trace_vpls(lights: LightPoints, geometry: Geometry, materials: MaterialTable
         steps = surface_steps(sh.position, sh.geometric_normal)
         intensity = flux * albedo / np.pi
         keep = intensity @ LUMINANCE > 0
+        if accept is not None:
+            rows = np.nonzero(keep)[0]
+            scale = accept((sh.position + steps)[rows], sh.normal[rows], intensity[rows])
+            keep[rows] = scale > 0
+            intensity[rows] *= scale[:, None]
         at = -1
         if time is not None:
             at = np.where(still, -1, time)[keep]

@@ -40,25 +40,60 @@ def background(scene: Scene, directions: np.ndarray) -> np.ndarray:
     return textures.sample(scene.world_texture, direction_to_uv(directions)) * color
 
 
-def world_light_points(scene: Scene, sampling: LightSampling) -> LightPoints:
-    """`sampling.world` DIRECTIONAL points for the world. A uniform colour:
-    directions spread evenly over the sphere, each with irradiance L 4 pi / k.
-    A map: pixels chosen in proportion to luminance x solid angle, each point
-    carrying L(pixel) x solid angle / (k x probability)."""
+UNIFORM_GRID = (64, 128)  # rows, columns of the grid a uniform colour is guided on
+
+
+def pixel_grid(scene: Scene, guided: bool):
+    """The world as an equirectangular grid to sample: RGB radiance (h, w, 3)
+    (W / m^2 / sr) and solid angle per row (h,) sr; rows bottom-up (row 0
+    at the nadir). A uniform colour is a grid only when guided (else None:
+    it is sampled evenly over the sphere)."""
+    color = np.asarray(scene.world_color, np.float64)
+    if scene.world_texture is None:
+        if not guided:
+            return None, None
+        pixels = np.broadcast_to(color, UNIFORM_GRID + (3,))
+    else:
+        pixels = scene.world_texture.pixels.astype(np.float64) * color
+    h, w = pixels.shape[:2]
+    z = -np.cos(np.pi * np.arange(h + 1) / h)  # cos(theta) at row edges, nadir first
+    return pixels, (z[1:] - z[:-1]) * (2.0 * np.pi / w)
+
+
+def pixel_directions(rows: np.ndarray, cols: np.ndarray, u: np.ndarray, h: int,
+                     w: int) -> np.ndarray:
+    """Unit directions uniform in solid angle over grid pixels (rows, cols)
+    for uniforms u (N, 2)."""
+    z0 = -np.cos(np.pi * rows / h)
+    z1 = -np.cos(np.pi * (rows + 1) / h)
+    z = z0 + u[:, 1] * (z1 - z0)
+    v = 1.0 - np.arccos(np.clip(z, -1.0, 1.0)) / np.pi
+    return uv_to_direction(np.stack([(cols + u[:, 0]) / w, v], axis=1))
+
+
+def world_light_points(scene: Scene, sampling: LightSampling, guide=None) -> LightPoints:
+    """`sampling.world` DIRECTIONAL points for the world. A uniform colour
+    without a guide: directions spread evenly over the sphere, each with
+    irradiance L 4 pi / k. Otherwise grid pixels (pixel_grid) chosen in
+    proportion to luminance x solid angle, or to `guide(that weight (h, w),
+    radiance, solid angle per row)` (lights/importance.py: the part the
+    camera's surfaces see), each point at a direction uniform over its
+    pixel and carrying L(pixel) x solid angle / (k x probability)."""
     color = np.asarray(scene.world_color, np.float64)
     k = max(1, sampling.world)
     if not np.any(color > 0):
         return LightPoints.concatenate([])
     seed = stable_seed(sampling.seed, "world")
-    if scene.world_texture is None:
+    pixels, solid_angle = pixel_grid(scene, guide is not None)
+    if pixels is None:
         dirs = fibonacci_sphere(k, seed)
         return make_points(DIRECTIONAL, dirs, np.zeros(3), color * (4.0 * np.pi / k),
                            WORLD_SOURCE)
-    pixels = scene.world_texture.pixels.astype(np.float64) * color
     h, w = pixels.shape[:2]
-    theta = np.pi * (1.0 - (np.arange(h) + 0.5) / h)  # row centres, bottom row = nadir
-    solid_angle = (np.sin(theta) * (np.pi / h) * (2.0 * np.pi / w))[:, None]  # (h, 1)
-    weight = (np.maximum(pixels @ LUMINANCE, 0.0) * solid_angle).ravel()
+    weight = np.maximum(pixels @ LUMINANCE, 0.0) * solid_angle[:, None]
+    if guide is not None:
+        weight = guide(weight, pixels, solid_angle)
+    weight = weight.ravel()
     if weight.sum() <= 0:
         return LightPoints.concatenate([])
     cdf = np.cumsum(weight)
@@ -66,9 +101,7 @@ def world_light_points(scene: Scene, sampling: LightSampling) -> LightPoints:
     pick = (rng(seed + 1).permutation(k) + u[:, 0]) / k
     idx = np.minimum(np.searchsorted(cdf, pick * cdf[-1], side="right"), h * w - 1)
     row, col = idx // w, idx % w
-    jitter = rng(seed + 2).random((k, 2))
-    dirs = uv_to_direction(np.stack([(col + jitter[:, 0]) / w, (row + jitter[:, 1]) / h], 1))
+    dirs = pixel_directions(row, col, rng(seed + 2).random((k, 2)), h, w)
     probability = weight[idx] / cdf[-1]
-    omega = np.broadcast_to(solid_angle, (h, w)).ravel()[idx]
-    irradiance = pixels.reshape(-1, 3)[idx] * (omega / (k * probability))[:, None]
+    irradiance = pixels.reshape(-1, 3)[idx] * (solid_angle[row] / (k * probability))[:, None]
     return make_points(DIRECTIONAL, dirs, np.zeros(3), irradiance, WORLD_SOURCE)

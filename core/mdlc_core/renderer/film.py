@@ -32,6 +32,7 @@ class RenderStats:
     light_points: int = 0  # including VPLs
     lights_per_instant: float = 0.0  # light points a gather point pairs with
     vpls: int = 0
+    light_paths: int = 0  # light paths traced for the VPLs (lights/importance.py may add some)
     pixels: int = 0
     gather_points: int = 0
     eye_rays: int = 0

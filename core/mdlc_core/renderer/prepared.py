@@ -15,12 +15,14 @@ from ..camera.model import CameraModel
 from ..camera.pixel_filter import PixelFilter
 from ..cuts import arrays
 from ..lights.emissive import emissive_light_points
+from ..lights.importance import pilot_points, plan_paths, world_guide
 from ..lights.points import LightPoints
 from ..lights.scene_lights import discretise_lights
 from ..lights.tree import build_light_tree
 from ..lights.visible import visible_shapes
 from ..lights.vpl import scene_sphere, trace_vpls
 from ..lights.world import world_light_points
+from ..sampling import stable_seed
 from ..scene import Scene
 from ..settings import METHODS, RenderSettings
 from ..trace.geometry import build_geometry
@@ -100,7 +102,7 @@ class PreparedScene:
             self._build_lights()
         else:
             self._take(previous, "lights", "light_arrays", "shapes", "tree", "light_nodes")
-            for name in ("vpls", "light_points", "lights_per_instant"):
+            for name in ("vpls", "light_paths", "light_points", "lights_per_instant"):
                 setattr(self.stats, name, getattr(previous.stats, name))
         # Gather points compensate the clamp's light where VPLs clamp
         # (gather/compensation.py): radius m, 0 for none.
@@ -133,16 +135,31 @@ class PreparedScene:
         groups = np.array([scene.group_index(light.lightgroup) for light in scene.lights],
                           np.int32)
         direct.group = groups[direct.source] if len(direct) else direct.group
-        world = world_light_points(scene, sampling)
+        self.pilot = None
+        if sampling.world_importance or settings.indirect.importance:
+            self.pilot = pilot_points(self.camera, self.geometry, self.materials, self.tracer,
+                                      sampling.seed)
+        guide = (world_guide(self.pilot, self.tracer, stable_seed(sampling.seed, "guide"))
+                 if sampling.world_importance else None)
+        world = world_light_points(scene, sampling, guide)
         world.group[:] = scene.group_index(scene.world_lightgroup)
         parts = [direct, emissive_light_points(self.geometry, self.materials, sampling.emission,
-                                               sampling.seed), world]
+                                               sampling.seed)]
         if self.media is not None:
             parts.append(volume_light_points(self.media, self.geometry, sampling.emission,
                                              sampling.seed))
-        self.lights = LightPoints.concatenate(parts)
-        vpls = trace_vpls(self.lights, self.geometry, self.materials, self.tracer,
-                          settings.indirect, scene.time_instants, self.media)
+        self.lights = LightPoints.concatenate(parts + [world])
+        # Light paths leave the world along directions of their own (as many
+        # as paths), not the `world` few: through a window, which of those
+        # few pass it would set the indirect light's level (+-10% by seed
+        # with 1,024).
+        paths = settings.indirect.paths
+        emitters = self.lights
+        if len(world) and paths > sampling.world:
+            many = world_light_points(scene, replace(sampling, world=paths), guide)
+            many.group[:] = world.group[0]
+            emitters = LightPoints.concatenate(parts + [many])
+        vpls = self._trace_vpls(emitters)
         self.lights = LightPoints.concatenate([self.lights, vpls])
         self.stats.vpls = len(vpls)
         self.stats.light_points = len(self.lights)
@@ -160,6 +177,24 @@ class PreparedScene:
                                          settings.cut.representatives)
             self.light_nodes = arrays.light_nodes(self.tree)
         self.stats.seconds.update(lights=t1 - t0, light_tree=time.perf_counter() - t1)
+
+    def _trace_vpls(self, emitters: LightPoints) -> LightPoints:
+        """The VPLs of paths from `emitters`; with importance, where the camera looks (a pilot
+        batch plans the paths, lights/importance.py). They depend on the
+        camera then, yet a moved camera keeps them: any camera's VPLs are
+        unbiased, only less useful elsewhere."""
+        indirect = self.settings.indirect
+
+        def trace(settings, accept=None):
+            return trace_vpls(emitters, self.geometry, self.materials, self.tracer,
+                              settings, self.scene.time_instants, self.media, accept)
+        self.stats.light_paths = indirect.paths
+        if not (indirect.importance and indirect.paths > 0 and indirect.bounces > 0):
+            return trace(indirect)
+        clamp2 = (indirect.clamp * scene_sphere(self.geometry)[1]) ** 2
+        plan = plan_paths(trace, indirect, self.pilot, clamp2, self.tracer)
+        self.stats.light_paths = plan.paths
+        return trace(replace(indirect, paths=plan.paths), plan.thinning)
 
     def nbytes(self) -> int:
         """Bytes held by the prepared scene's arrays (geometry, light points
