@@ -157,3 +157,29 @@ def add_glowing_box(sc, lightgroup=""):
     sc.meshes.append(box((-1.6, -0.6, 0.0), (-1.2, -0.2, 0.4), "glow"))
     sc.instances.append(m.Instance(len(sc.meshes) - 1, np.eye(4),
                                    np.array([len(sc.materials) - 1]), lightgroup=lightgroup))
+
+
+def window_room(sun=True, width=24, height=18):
+    """A closed 4 x 3 x 2.5 m room of 0.2 m walls (albedo 0.7), a 1.2 x 0.8 m
+    window in its +Y wall, seen from inside: lit by a sun shining in through
+    the window (3 W/m^2, from +Y and 45 degrees up) or by a uniform white
+    world. Most light paths end on the outside of the walls."""
+    cam = m.Camera(matrix=look_at((-1.6, -1.2, 1.4), (0.5, 1.5, 0.8)), width=width,
+                   height=height, lens=20.0)
+    sc = m.Scene(camera=cam)
+    t = 0.2
+    boxes = [((-2 - t, -1.5 - t, -t), (2 + t, 1.5 + t, 0)), ((-2 - t, -1.5 - t, 2.5), (2 + t, 1.5 + t, 2.5 + t)),
+             ((-2 - t, -1.5, 0), (-2, 1.5, 2.5)), ((2, -1.5, 0), (2 + t, 1.5, 2.5)),
+             ((-2, -1.5 - t, 0), (2, -1.5, 2.5)),
+             ((-2, 1.5, 0), (-0.6, 1.5 + t, 2.5)), ((0.6, 1.5, 0), (2, 1.5 + t, 2.5)),
+             ((-0.6, 1.5, 0), (0.6, 1.5 + t, 1.0)), ((-0.6, 1.5, 1.8), (0.6, 1.5 + t, 2.5))]
+    sc.meshes += [box(lo, hi, f"wall{i}") for i, (lo, hi) in enumerate(boxes)]
+    sc.materials.append(m.Material("white", np.full(3, 0.7, np.float32)))
+    for i in range(len(boxes)):
+        sc.instances.append(m.Instance(i, np.eye(4), np.array([0])))
+    if sun:
+        toward = look_at((0, 0, 0), (0, -1, -1))
+        sc.lights.append(m.Light("sun", "SUN", np.ones(3), 3.0, toward, angle=0.0))
+    else:
+        sc.world_color = np.ones(3)
+    return sc
