@@ -90,7 +90,7 @@ class MDLCSceneSettings(bpy.types.PropertyGroup):
         description="Place the world's directions and the virtual point lights by the light "
                     "the surfaces the camera sees receive from them (a room seen from "
                     "inside, lit through a window), tracing up to 16 times Indirect Paths "
-                    "to make up for the lights dropped; unbiased (Georgiev and Slusallek "
+                    "(4 million at most) to make up for the lights dropped; unbiased (Georgiev and Slusallek "
                     "2010). The viewport keeps them while its view moves")
     motion_instants: IntProperty(
         name="Motion Instants", default=8, min=2, max=64,

@@ -1,7 +1,9 @@
 """Animation renders (`-a`): frames are deterministic (every seed comes from
 the scene's settings: no clock, no process state) and a still scene seen by
-a moving camera does not flicker, because the light points and VPLs, which
-do not depend on the camera, are the same in every frame.
+a moving camera does not flicker, because the light points and VPLs are
+mostly the same in every frame: Where the Camera Looks places them by the
+camera, but traces paths in powers of two times Indirect Paths with the
+same random numbers (lights/importance.py).
 
 The scene: a box and a sphere before a wall on a floor, lit by a spot and a
 point light with indirect light, seen by an orthographic camera that slides
@@ -83,8 +85,10 @@ def test_still_scene_with_a_moving_camera_does_not_flicker(tmp_path):
     assert all(np.isfinite(f).all() for f in frames)
     pixel, blocks = flicker(frames)
     # The same scene point through another pixel: eye-sample noise only.
-    # Measured 1.19% per pixel and 0.17% of 8x8 means; with the light
-    # points and VPLs seeded by frame instead, 1.66% and 0.79%.
+    # Measured 1.19% per pixel and 0.17% of 8x8 means without Where the
+    # Camera Looks, 1.50% and 0.26% with it (0.55% with paths not rounded
+    # to powers of two); with the light points and VPLs seeded by frame
+    # instead, 1.66% and 0.79%.
     print(f"\nframe-to-frame change: {100 * pixel:.2f}% per pixel, "
           f"{100 * blocks:.2f}% of 8x8 means")
     assert blocks < 0.005

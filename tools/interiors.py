@@ -79,8 +79,8 @@ def render_mdlc(scene, **changed):
 def mdlc_series(quick, name):
     """(series, label, changed settings) of the MDLC renders, each series
     varying one setting of the add-on's defaults: the clamp with and
-    without compensation, light paths, edge samples, and for the sky room
-    the world's directions (few of them pass the window)."""
+    without compensation, light paths, Where the Camera Looks off, edge
+    samples, and for the sky room the world's directions."""
     clamps = (0.01, 0.1) if quick else (0.01, 0.05, 0.1, 0.2)
     out = [("clamp, no compensation", f"clamp {c:g}",
             dict(indirect_clamp=c, indirect_compensation=False)) for c in clamps]
@@ -88,6 +88,7 @@ def mdlc_series(quick, name):
              dict(indirect_clamp=c, indirect_compensation=True)) for c in clamps]
     paths = (10000, 30000) if quick else (30000, 100000, 300000, 1000000)
     out += [("light paths", f"{p:,} paths", dict(indirect_paths=p)) for p in paths]
+    out += [("where the camera looks", "off", dict(camera_importance=False))]
     edges = (0, 64) if quick else (0, 64, 128, 256)
     out += [("edge samples", f"edge {e}", dict(edge_samples=e)) for e in edges]
     if name == "sky":
@@ -96,8 +97,9 @@ def mdlc_series(quick, name):
     return out
 
 
-BEFORE = dict(indirect_clamp=0.01, indirect_compensation=False, edge_samples=0)
-BEFORE_LABEL = "MDLC before (clamp 0.01, no compensation, no edge pass)"
+BEFORE = dict(indirect_clamp=0.01, indirect_compensation=False, edge_samples=0,
+              camera_importance=False)
+BEFORE_LABEL = "MDLC before (clamp 0.01, no compensation, edge pass or camera importance)"
 
 
 def measure(name, res, ref_spp, quick):
@@ -115,6 +117,7 @@ def measure(name, res, ref_spp, quick):
     for series, label, changed in runs + mdlc_series(quick, name):
         img, t, stats = render_mdlc(scene, **changed)
         rows.append(dict(series=series, label=label, t=t, vpls=stats.vpls,
+                         paths=stats.light_paths,
                          gathers=stats.gather_points / px, cut=stats.cut_pairs / px,
                          memory=stats.peak_memory / 2 ** 20, **metrics(img, ref)))
         if label in ("defaults", "before"):
@@ -196,11 +199,11 @@ def summary(result):
 
 def table(result):
     lines = ["| engine / series | setting | time s | rel. RMSE | mean rel. error | blotches "
-             "| energy | VPLs | gather pts / px | cut / px | process peak MiB |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| energy | paths traced | VPLs | gather pts / px | cut / px | process peak MiB |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in result["rows"]:
-        extra = (f"{r['vpls']:,} | {r['gathers']:.1f} | {r['cut']:,.0f} | {r['memory']:,.0f}"
-                 if "vpls" in r else "| | |")
+        extra = (f"{r['paths']:,} | {r['vpls']:,} | {r['gathers']:.1f} | {r['cut']:,.0f} "
+                 f"| {r['memory']:,.0f}" if "vpls" in r else "| | | |")
         lines.append(f"| {r['series']} | {r['label']} | {r['t']:.2f} | {100 * r['rmse']:.2f}% "
                      f"| {100 * r['error']:.2f}% | {100 * r['blotches']:.3f}% "
                      f"| {r['energy']:.4f} | {extra} |")
@@ -233,7 +236,8 @@ def main(argv=None):
              "mean; blotches: share of pixels brighter than 2x the reference (the pixel and "
              "its 3x3 mean); energy: total RGB over the reference's; time: wall seconds of "
              "the render, export included, all renders in this run. VPLs, gather points "
-             "and cut pairs per pixel from the render's statistics; process peak MiB: the process's peak resident memory so far (it never falls, so the rows after the 1,000,000-path render repeat its peak).", "",
+             "and cut pairs per pixel and light paths traced from the render's "
+             "statistics; process peak MiB: the process's peak resident memory so far (it never falls, so the rows after the 1,000,000-path render repeat its peak).", "",
              "What removes the blotches and keeps the light (README, Settings):", "",
              "- **Clamp with compensation** (Kollig and Keller 2004; "
              "core/mdlc_core/gather/compensation.py). A VPL lights a point at distance d "
@@ -250,7 +254,15 @@ def main(argv=None):
              "window frame) are rendered again with Edge Samples eye rays.",
              "- **Stratified light paths** (core/mdlc_core/lights/vpl.py). Paths leave the "
              "lights from a scrambled (0, 2)-net, so the number of sun paths that pass "
-             "the window does not vary from render to render.", ""]
+             "the window does not vary from render to render.",
+             "- **Where the camera looks** (core/mdlc_core/lights/importance.py; Georgiev "
+             "and Slusallek 2010). First hits of 1,024 pilot eye rays estimate, with 16 "
+             "shadow rays each, what every VPL adds to the image; a VPL is kept with "
+             "probability up to 1 (at least 1 in 20) and its light divided by it, and a "
+             "pilot batch plans as many more paths as make up for those dropped (paths "
+             "traced). The world's directions follow the light those points receive "
+             "through the window, and light paths leave the world along directions of "
+             "their own.", ""]
     for name in args.scenes:
         result = measure(name, res, args.ref_spp, args.quick)
         for r in result["rows"]:

@@ -18,9 +18,11 @@ end on the outside of the walls: VPLs no pixel sees (the sun room keeps
   importance of a pilot batch's seen VPLs, so VPLs most pixels see are all
   kept and VPLs no pilot point sees are kept one in 1 / FLOOR;
 - a pilot batch of paths / PILOT_SHARE paths measures the mean p per VPL,
-  and the render traces paths / that mean (at most MAX_OVERSAMPLING x
-  paths): about the VPLs `paths` would leave in a scene the camera sees
-  all of, now where it looks.
+  and the render traces paths / that mean, rounded to a power of two
+  times paths (at most MAX_OVERSAMPLING x paths, and MAX_PATHS unless
+  paths is more): about the VPLs `paths` would leave in a scene the camera
+  sees all of, now where it looks. The power of two keeps a moving
+  camera's paths, hence its VPLs, mostly the same from frame to frame.
 
 The world's directions follow the same pilot points (world_guide): a
 direction is chosen in proportion to the light the pilot points receive
@@ -53,6 +55,7 @@ FLOOR = 0.05       # least probability of keeping a VPL
 TARGET_SHARE = 0.25
 PILOT_SHARE = 8
 MAX_OVERSAMPLING = 16
+MAX_PATHS = 4_000_000  # paths traced at most, unless `paths` asks for more
 CHUNK = 1 << 16    # VPLs per batch of K shadow rays
 WORLD_RAYS = 128   # rays per pilot point that find the world's visible part
 WORLD_BINS = (8, 16)  # rows, columns of the bins the world's guide is tabulated on
@@ -185,7 +188,12 @@ def plan_paths(trace, settings: VPLSettings, pilot: PilotPoints, clamp2: float,
         return PathPlan(settings.paths, None, 1.0)
     target = TARGET_SHARE * float(seen.mean())
     mean_p = float(np.clip(phi / target, FLOOR, 1.0).mean())
-    paths = int(min(settings.paths * MAX_OVERSAMPLING, round(settings.paths / mean_p)))
+    # Paths in octaves of `paths`: a camera that moves a little keeps the
+    # same paths, so the same candidate VPLs and the same random choices,
+    # and an animation does not flicker.
+    most = max(settings.paths, min(settings.paths * MAX_OVERSAMPLING, MAX_PATHS))
+    octave = 2.0 ** np.ceil(np.log2(1.0 / mean_p) - 0.25)
+    paths = int(min(most, settings.paths * octave))
     # A path's flux is the light's over the paths traced: the render's VPLs
     # are pilot_paths / paths as bright as the pilot's.
     thinning = Thinning(pilot, clamp2, tracer, target * pilot_paths / paths,
