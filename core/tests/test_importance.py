@@ -97,3 +97,14 @@ def test_thinning_keeps_each_vpl_on_average():
     assert kept[~inside].mean() < 0.1 and kept[inside].mean() > 0.5
     for part in (inside, ~inside):
         assert scale[part].mean() == pytest.approx(1.0, abs=0.03)
+
+
+def test_importance_without_geometry():
+    """Nothing to see but the world: no pilot points, the world as without
+    importance (a uniform white world, radiance 1), no VPLs."""
+    scene = m.Scene(camera=m.Camera(matrix=np.eye(4), width=8, height=6))
+    scene.world_color = np.ones(3)
+    out = m.render(scene, _settings(1000, True))
+    assert np.isfinite(out.combined).all()
+    assert out.combined[..., :3].mean() == pytest.approx(1.0, abs=1e-6)
+    assert out.stats.vpls == 0

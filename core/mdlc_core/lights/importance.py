@@ -201,7 +201,7 @@ def plan_paths(trace, settings: VPLSettings, pilot: PilotPoints, clamp2: float,
     return PathPlan(paths, thinning, mean_p)
 
 
-def world_guide(pilot: PilotPoints, tracer: Tracer, seed: int):
+def world_guide(pilot: "PilotPoints | None", tracer: Tracer, seed: int):
     """A guide for lights/world.py world_light_points: from weights (h, w)
     (luminance x solid angle per grid pixel), weights in proportion to
     WORLD_FLOOR x themselves + (1 - WORLD_FLOOR) x the light the pilot
@@ -209,7 +209,7 @@ def world_guide(pilot: PilotPoints, tracer: Tracer, seed: int):
     pixels by their own weight. Pilot rays: WORLD_RAYS per point, half by
     the weights, half cosine-weighted, combined by the balance heuristic.
     None without pilot points; weights unchanged if no ray escapes."""
-    if len(pilot) == 0:
+    if pilot is None or len(pilot) == 0:
         return None
 
     def guide(weight: np.ndarray, radiance: np.ndarray, solid_angle: np.ndarray) -> np.ndarray:

@@ -136,7 +136,8 @@ class PreparedScene:
                           np.int32)
         direct.group = groups[direct.source] if len(direct) else direct.group
         self.pilot = None
-        if sampling.world_importance or settings.indirect.importance:
+        if (sampling.world_importance or settings.indirect.importance) and len(
+                self.geometry.triangles):
             self.pilot = pilot_points(self.camera, self.geometry, self.materials, self.tracer,
                                       sampling.seed)
         guide = (world_guide(self.pilot, self.tracer, stable_seed(sampling.seed, "guide"))
@@ -189,7 +190,8 @@ class PreparedScene:
             return trace_vpls(emitters, self.geometry, self.materials, self.tracer,
                               settings, self.scene.time_instants, self.media, accept)
         self.stats.light_paths = indirect.paths
-        if not (indirect.importance and indirect.paths > 0 and indirect.bounces > 0):
+        if self.pilot is None or not (indirect.importance and indirect.paths > 0
+                                      and indirect.bounces > 0):
             return trace(indirect)
         clamp2 = (indirect.clamp * scene_sphere(self.geometry)[1]) ** 2
         plan = plan_paths(trace, indirect, self.pilot, clamp2, self.tracer)
