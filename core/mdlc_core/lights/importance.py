@@ -166,11 +166,10 @@ class _Recorder:
 
 @dataclass
 class PathPlan:
-    """What the pilot batch decided: paths to trace, the Thinning that keeps
-    their VPLs (None: keep all), and the pilot's mean keep probability."""
+    """What the pilot batch decided: paths to trace and the Thinning that
+    keeps their VPLs (None: keep all)."""
     paths: int
     thinning: Thinning | None
-    mean_probability: float
 
 
 def plan_paths(trace, settings: VPLSettings, pilot: PilotPoints, clamp2: float,
@@ -178,14 +177,14 @@ def plan_paths(trace, settings: VPLSettings, pilot: PilotPoints, clamp2: float,
     """Run a pilot batch through `trace(settings, accept)` (lights/vpl.py
     trace_vpls with its other arguments bound) and plan the render's paths."""
     if len(pilot) == 0:
-        return PathPlan(settings.paths, None, 1.0)
+        return PathPlan(settings.paths, None)
     record = _Recorder(pilot, clamp2, tracer, settings.seed + 7919)
     pilot_paths = max(1, settings.paths // PILOT_SHARE)
     trace(replace(settings, paths=pilot_paths, seed=settings.seed + 104729), record)
     phi = np.concatenate(record.phi) if record.phi else np.zeros(0)
     seen = phi[phi > 0]
     if len(seen) == 0:
-        return PathPlan(settings.paths, None, 1.0)
+        return PathPlan(settings.paths, None)
     target = TARGET_SHARE * float(seen.mean())
     mean_p = float(np.clip(phi / target, FLOOR, 1.0).mean())
     # Paths in octaves of `paths`: a camera that moves a little keeps the
@@ -198,11 +197,11 @@ def plan_paths(trace, settings: VPLSettings, pilot: PilotPoints, clamp2: float,
     # are pilot_paths / paths as bright as the pilot's.
     thinning = Thinning(pilot, clamp2, tracer, target * pilot_paths / paths,
                         settings.seed + 7907)
-    return PathPlan(paths, thinning, mean_p)
+    return PathPlan(paths, thinning)
 
 
-def world_guide(pilot: "PilotPoints | None", tracer: Tracer, seed: int):
-    """A guide for lights/world.py world_light_points: from weights (h, w)
+def world_guide(pilot: PilotPoints | None, tracer: Tracer, seed: int):
+    """A guide for lights/world.py world_grid: from weights (h, w)
     (luminance x solid angle per grid pixel), weights in proportion to
     WORLD_FLOOR x themselves + (1 - WORLD_FLOOR) x the light the pilot
     points receive through each of WORLD_BINS bins, spread over a bin's
@@ -212,7 +211,7 @@ def world_guide(pilot: "PilotPoints | None", tracer: Tracer, seed: int):
     if pilot is None or len(pilot) == 0:
         return None
 
-    def guide(weight: np.ndarray, radiance: np.ndarray, solid_angle: np.ndarray) -> np.ndarray:
+    def guide(weight: np.ndarray, solid_angle: np.ndarray) -> np.ndarray:
         h, w = weight.shape
         total = weight.sum()
         if total <= 0:

@@ -236,16 +236,17 @@ def trace_vpls(lights: LightPoints, geometry: Geometry, materials: MaterialTable
         steps = surface_steps(sh.position, sh.geometric_normal)
         intensity = flux * albedo / np.pi
         keep = intensity @ LUMINANCE > 0
+        at_surface = sh.position + steps
         if accept is not None:
             rows = np.nonzero(keep)[0]
-            scale = accept((sh.position + steps)[rows], sh.normal[rows], intensity[rows])
+            scale = accept(at_surface[rows], sh.normal[rows], intensity[rows])
             keep[rows] = scale > 0
             intensity[rows] *= scale[:, None]
         at = -1
         if time is not None:
             at = np.where(still, -1, time)[keep]
             intensity[still] /= time_instants
-        out.append(make_points(ORIENTED, (sh.position + steps)[keep], sh.normal[keep],
+        out.append(make_points(ORIENTED, at_surface[keep], sh.normal[keep],
                                intensity[keep], VPL_SOURCE, min_distance2=clamp2, time=at,
                                group=group[keep], bounce=bounce + 1))
         if bounce + 1 == settings.bounces:

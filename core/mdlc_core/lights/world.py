@@ -8,6 +8,8 @@ texture rows are bottom-up, so v = 1 is the zenith.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..bsdf import textures
@@ -43,21 +45,38 @@ def background(scene: Scene, directions: np.ndarray) -> np.ndarray:
 UNIFORM_GRID = (64, 128)  # rows, columns of the grid a uniform colour is guided on
 
 
-def pixel_grid(scene: Scene, guided: bool):
+@dataclass
+class WorldGrid:
     """The world as an equirectangular grid to sample: RGB radiance (h, w, 3)
-    (W / m^2 / sr) and solid angle per row (h,) sr; rows bottom-up (row 0
-    at the nadir). A uniform colour is a grid only when guided (else None:
-    it is sampled evenly over the sphere)."""
+    (W / m^2 / sr), solid angle per row (h,) sr and the weight (h, w) each
+    pixel is chosen in proportion to; rows bottom-up (row 0 at the nadir)."""
+    pixels: np.ndarray
+    solid_angle: np.ndarray
+    weight: np.ndarray
+
+
+def world_grid(scene: Scene, guide=None) -> WorldGrid | None:
+    """The grid world_light_points samples: weight luminance x solid angle,
+    or `guide(that weight (h, w), solid angle per row)` (lights/importance.py:
+    the part the camera's surfaces see). None for a black world, and for a
+    uniform colour without a guide (sampled evenly over the sphere; guided,
+    it is a UNIFORM_GRID)."""
     color = np.asarray(scene.world_color, np.float64)
+    if not np.any(color > 0):
+        return None
     if scene.world_texture is None:
-        if not guided:
-            return None, None
+        if guide is None:
+            return None
         pixels = np.broadcast_to(color, UNIFORM_GRID + (3,))
     else:
         pixels = scene.world_texture.pixels.astype(np.float64) * color
     h, w = pixels.shape[:2]
     z = -np.cos(np.pi * np.arange(h + 1) / h)  # cos(theta) at row edges, nadir first
-    return pixels, (z[1:] - z[:-1]) * (2.0 * np.pi / w)
+    solid_angle = (z[1:] - z[:-1]) * (2.0 * np.pi / w)
+    weight = np.maximum(pixels @ LUMINANCE, 0.0) * solid_angle[:, None]
+    if guide is not None:
+        weight = guide(weight, solid_angle)
+    return WorldGrid(pixels, solid_angle, weight)
 
 
 def pixel_directions(rows: np.ndarray, cols: np.ndarray, u: np.ndarray, h: int,
@@ -71,29 +90,24 @@ def pixel_directions(rows: np.ndarray, cols: np.ndarray, u: np.ndarray, h: int,
     return uv_to_direction(np.stack([(cols + u[:, 0]) / w, v], axis=1))
 
 
-def world_light_points(scene: Scene, sampling: LightSampling, guide=None) -> LightPoints:
-    """`sampling.world` DIRECTIONAL points for the world. A uniform colour
-    without a guide: directions spread evenly over the sphere, each with
-    irradiance L 4 pi / k. Otherwise grid pixels (pixel_grid) chosen in
-    proportion to luminance x solid angle, or to `guide(that weight (h, w),
-    radiance, solid angle per row)` (lights/importance.py: the part the
-    camera's surfaces see), each point at a direction uniform over its
-    pixel and carrying L(pixel) x solid angle / (k x probability)."""
+def world_light_points(scene: Scene, sampling: LightSampling,
+                       grid: WorldGrid | None) -> LightPoints:
+    """`sampling.world` DIRECTIONAL points for the world. Without a grid
+    (world_grid; None for a uniform colour): directions spread evenly over
+    the sphere, each with irradiance L 4 pi / k. With one: grid pixels
+    chosen in proportion to its weight, each point at a direction uniform
+    over its pixel and carrying L(pixel) x solid angle / (k x probability)."""
     color = np.asarray(scene.world_color, np.float64)
     k = max(1, sampling.world)
     if not np.any(color > 0):
         return LightPoints.concatenate([])
     seed = stable_seed(sampling.seed, "world")
-    pixels, solid_angle = pixel_grid(scene, guide is not None)
-    if pixels is None:
+    if grid is None:
         dirs = fibonacci_sphere(k, seed)
         return make_points(DIRECTIONAL, dirs, np.zeros(3), color * (4.0 * np.pi / k),
                            WORLD_SOURCE)
-    h, w = pixels.shape[:2]
-    weight = np.maximum(pixels @ LUMINANCE, 0.0) * solid_angle[:, None]
-    if guide is not None:
-        weight = guide(weight, pixels, solid_angle)
-    weight = weight.ravel()
+    h, w = grid.weight.shape
+    weight = grid.weight.ravel()
     if weight.sum() <= 0:
         return LightPoints.concatenate([])
     cdf = np.cumsum(weight)
@@ -103,5 +117,6 @@ def world_light_points(scene: Scene, sampling: LightSampling, guide=None) -> Lig
     row, col = idx // w, idx % w
     dirs = pixel_directions(row, col, rng(seed + 2).random((k, 2)), h, w)
     probability = weight[idx] / cdf[-1]
-    irradiance = pixels.reshape(-1, 3)[idx] * (solid_angle[row] / (k * probability))[:, None]
+    irradiance = (grid.pixels.reshape(-1, 3)[idx]
+                  * (grid.solid_angle[row] / (k * probability))[:, None])
     return make_points(DIRECTIONAL, dirs, np.zeros(3), irradiance, WORLD_SOURCE)

@@ -21,7 +21,7 @@ from ..lights.scene_lights import discretise_lights
 from ..lights.tree import build_light_tree
 from ..lights.visible import visible_shapes
 from ..lights.vpl import scene_sphere, trace_vpls
-from ..lights.world import world_light_points
+from ..lights.world import world_grid, world_light_points
 from ..sampling import stable_seed
 from ..scene import Scene
 from ..settings import METHODS, RenderSettings
@@ -135,14 +135,15 @@ class PreparedScene:
         groups = np.array([scene.group_index(light.lightgroup) for light in scene.lights],
                           np.int32)
         direct.group = groups[direct.source] if len(direct) else direct.group
-        self.pilot = None
+        pilot = None
         if (sampling.world_importance or settings.indirect.importance) and len(
                 self.geometry.triangles):
-            self.pilot = pilot_points(self.camera, self.geometry, self.materials, self.tracer,
-                                      sampling.seed)
-        guide = (world_guide(self.pilot, self.tracer, stable_seed(sampling.seed, "guide"))
+            pilot = pilot_points(self.camera, self.geometry, self.materials, self.tracer,
+                                 sampling.seed)
+        guide = (world_guide(pilot, self.tracer, stable_seed(sampling.seed, "guide"))
                  if sampling.world_importance else None)
-        world = world_light_points(scene, sampling, guide)
+        grid = world_grid(scene, guide)
+        world = world_light_points(scene, sampling, grid)
         world.group[:] = scene.group_index(scene.world_lightgroup)
         parts = [direct, emissive_light_points(self.geometry, self.materials, sampling.emission,
                                                sampling.seed)]
@@ -157,10 +158,10 @@ class PreparedScene:
         paths = settings.indirect.paths
         emitters = self.lights
         if len(world) and paths > sampling.world:
-            many = world_light_points(scene, replace(sampling, world=paths), guide)
+            many = world_light_points(scene, replace(sampling, world=paths), grid)
             many.group[:] = world.group[0]
             emitters = LightPoints.concatenate(parts + [many])
-        vpls = self._trace_vpls(emitters)
+        vpls = self._trace_vpls(emitters, pilot)
         self.lights = LightPoints.concatenate([self.lights, vpls])
         self.stats.vpls = len(vpls)
         self.stats.light_points = len(self.lights)
@@ -179,9 +180,10 @@ class PreparedScene:
             self.light_nodes = arrays.light_nodes(self.tree)
         self.stats.seconds.update(lights=t1 - t0, light_tree=time.perf_counter() - t1)
 
-    def _trace_vpls(self, emitters: LightPoints) -> LightPoints:
-        """The VPLs of paths from `emitters`; with importance, where the camera looks (a pilot
-        batch plans the paths, lights/importance.py). They depend on the
+    def _trace_vpls(self, emitters: LightPoints, pilot) -> LightPoints:
+        """The VPLs of paths from `emitters`; with importance and pilot
+        points (lights/importance.py; None without geometry), where the
+        camera looks (a pilot batch plans the paths). They depend on the
         camera then, yet a moved camera keeps them: any camera's VPLs are
         unbiased, only less useful elsewhere."""
         indirect = self.settings.indirect
@@ -190,11 +192,11 @@ class PreparedScene:
             return trace_vpls(emitters, self.geometry, self.materials, self.tracer,
                               settings, self.scene.time_instants, self.media, accept)
         self.stats.light_paths = indirect.paths
-        if self.pilot is None or not (indirect.importance and indirect.paths > 0
+        if pilot is None or not (indirect.importance and indirect.paths > 0
                                       and indirect.bounces > 0):
             return trace(indirect)
         clamp2 = (indirect.clamp * scene_sphere(self.geometry)[1]) ** 2
-        plan = plan_paths(trace, indirect, self.pilot, clamp2, self.tracer)
+        plan = plan_paths(trace, indirect, pilot, clamp2, self.tracer)
         self.stats.light_paths = plan.paths
         return trace(replace(indirect, paths=plan.paths), plan.thinning)
 
