@@ -30,15 +30,17 @@ LightArrays = namedtuple("LightArrays", ["point", "spot_to_local", "intensity", 
                                          "indirect"])
 # Light-tree nodes: one row of `node` per node (what a pair bound reads),
 # columns:
-N_CENTRE, N_HALF, N_INTENSITY, N_FALLOFF, N_CLAMP, N_CONE_HALF = 0, 3, 6, 9, 10, 11
-N_EMIT, N_DIAGONAL, N_KIND, N_PHASE_LO = 12, 13, 14, 15
+N_CENTRE, N_HALF, N_INTENSITY, N_FALLOFF, N_CLAMP, N_CONE_COS = 0, 3, 6, 9, 10, 11
+N_EMIT, N_DIAGONAL, N_KIND, N_PHASE_LO, N_CONE_SIN = 12, 13, 14, 15, 16
+N_COLUMNS = 17
 LightNodes = namedtuple("LightNodes", ["node", "cone_frame", "child", "rep", "new_id"])
 GatherPoints = namedtuple("GatherPoints", [
     "position", "normal", "geometric_normal", "wo", "alpha", "time", "steps", "terminator",
     "cutoff", "chain", "volume", "phase_g", "bounce_limit"])
 GatherNodes = namedtuple("GatherNodes", [
     "lobes", "width", "strength", "weight", "centre", "half", "diagonal", "normal_frame",
-    "normal_half", "mirror_frame", "mirror_half", "alpha_lo", "alpha_hi", "spec_scale", "k_max",
+    "normal_half", "normal_cos", "normal_sin", "mirror_frame", "mirror_half", "mirror_cos",
+    "mirror_sin", "alpha_lo", "alpha_hi", "spec_scale", "k_max",
     "phase_lo", "phase_hi", "surface", "rep", "left", "right", "roots", "rep_set"])
 
 
@@ -94,10 +96,11 @@ def _preorder(left, right, roots, order, stack):
 
 def light_nodes(tree: LightTree) -> LightNodes:
     """The light tree renumbered depth first (a cut descends from the roots,
-    so a node's children sit next to it in memory): node (N, 16) float64
-    with the N_* columns (box centre and half extents, summed intensity,
-    smallest falloff offset and distance clamp, emission cone half-angle,
-    largest emission factor (OMNI: the largest phase |g|), box diagonal,
+    so a node's children sit next to it in memory): node (N, N_COLUMNS)
+    float64 with the N_* columns (box centre and half extents, summed
+    intensity, smallest falloff offset and distance clamp, the cosine and
+    sine of the emission cone's half-angle (bounds.widen), largest emission
+    factor (OMNI: the largest phase |g|), box diagonal,
     kind, the smallest phase |g| of OMNI nodes), cone_frame (N, 3, 3) of
     the emission cones, child (N, 2) (-1: a leaf), rep (N, R)
     representative light points per set (light point indices, as in
@@ -110,13 +113,14 @@ def light_nodes(tree: LightTree) -> LightNodes:
     new_id = np.full(len(tree), -1, np.int64)
     new_id[order] = np.arange(n)
     half = 0.5 * (tree.hi - tree.lo)[order]
-    node = np.zeros((n, 16))
+    node = np.zeros((n, N_COLUMNS))
     node[:, N_CENTRE:N_CENTRE + 3] = 0.5 * (tree.lo + tree.hi)[order]
     node[:, N_HALF:N_HALF + 3] = half
     node[:, N_INTENSITY:N_INTENSITY + 3] = tree.intensity[order]
     node[:, N_FALLOFF] = tree.falloff_min[order]
     node[:, N_CLAMP] = tree.clamp_min[order]
-    node[:, N_CONE_HALF] = tree.half[order]
+    node[:, N_CONE_COS] = np.cos(tree.half[order])
+    node[:, N_CONE_SIN] = np.sin(tree.half[order])
     node[:, N_EMIT] = tree.emit_max[order]
     node[:, N_DIAGONAL] = 2.0 * np.linalg.norm(half, axis=1)
     node[:, N_KIND] = tree.kind[order]
@@ -149,20 +153,27 @@ def gather_weight(gather: GatherTree) -> np.ndarray:
 
 
 def gather_nodes(gather: GatherTree) -> GatherNodes:
+    """The gather tree's nodes for the kernels: cone half-angles (radians)
+    with their cosines and sines (bounds.widen); spec_scale is 0 for nodes
+    whose specular strengths are all zero (the bounds and pair terms then
+    skip the GGX lobes)."""
     half = 0.5 * (gather.hi - gather.lo)
+    normal_half = np.maximum(gather.normal_half, 0.0)
     if gather.glossy:
-        shiny = gather.surface > 0  # nodes of volume points only have no glossy lobe
+        shiny = (gather.surface > 0) & (gather.strength[:, 1:] > 0).any(axis=(1, 2))
         cos_o = np.where(shiny, np.maximum(gather.cos_o_min, 1e-6), 1.0)
-        glossy = (_f(frames(gather.mirror_axis)), _f(np.maximum(gather.mirror_half, 0.0)),
-                  _f(np.where(shiny, gather.alpha_lo, 1.0)),
+        mirror_half = np.maximum(gather.mirror_half, 0.0)
+        glossy = (_f(frames(gather.mirror_axis)), _f(mirror_half), _f(np.cos(mirror_half)),
+                  _f(np.sin(mirror_half)), _f(np.where(shiny, gather.alpha_lo, 1.0)),
                   _f(np.where(shiny, gather.alpha_hi, 1.0)),
                   _f(np.where(shiny, 1.0 / (4.0 * cos_o), 0.0)), _f(max_k(cos_o)))
     else:  # unread: the kernels test lobes == 3 first
-        glossy = (np.zeros((1, 3, 3)),) + tuple(np.zeros(1) for _ in range(5))
+        glossy = (np.zeros((1, 3, 3)),) + tuple(np.zeros(1) for _ in range(7))
     return GatherNodes(gather.strength.shape[1], gather.width, _f(gather.strength),
                        _f(gather_weight(gather)), _f(0.5 * (gather.lo + gather.hi)), _f(half),
                        _f(2.0 * np.linalg.norm(half, axis=1)), _f(frames(gather.normal_axis)),
-                       _f(np.maximum(gather.normal_half, 0.0)), *glossy,
+                       _f(normal_half), _f(np.cos(normal_half)), _f(np.sin(normal_half)),
+                       *glossy,
                        _f(np.where(gather.phase_hi >= 0, gather.phase_lo, -1.0)),
                        _f(gather.phase_hi), _i(gather.surface), _i(gather.rep), _i(gather.left),
                        _i(gather.right), _i(gather.roots), _i(gather.rep_set))

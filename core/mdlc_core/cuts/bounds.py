@@ -34,8 +34,8 @@ from ..bsdf.microfacet import max_d
 from ..jit import inline, jit
 from ..lights.points import DIRECTIONAL, ORIENTED
 from ..volume.media import phase_ratio
-from .arrays import (N_CENTRE, N_CLAMP, N_CONE_HALF, N_DIAGONAL, N_EMIT, N_FALLOFF, N_HALF,
-                     N_INTENSITY, N_KIND, N_PHASE_LO)
+from .arrays import (N_CENTRE, N_CLAMP, N_CONE_COS, N_CONE_SIN, N_DIAGONAL, N_EMIT, N_FALLOFF,
+                     N_HALF, N_INTENSITY, N_KIND, N_PHASE_LO)
 
 BIG = 1e30  # an unbounded factor (a gather point inside a light box)
 
@@ -57,17 +57,15 @@ def max_cosine(f, cx, cy, cz, hx, hy, hz):
 
 
 @inline
-def widen(cos_ub, half):
-    """The bound of max(0, cos) once the angle bounded by cos_ub may shrink
-    by up to `half` radians (an axis anywhere in a cone)."""
-    if half <= 0.0:
-        return cos_ub
-    theta = math.acos(min(max(cos_ub, -1.0), 1.0)) - half
-    if theta <= 0.0:
+def widen(cos_ub, cos_half, sin_half):
+    """The bound of max(0, cos) once the angle theta bounded by cos_ub may
+    shrink by up to a cone's half-angle h in [0, pi] (an axis anywhere in
+    the cone), given cos h and sin h: 1 when theta <= h, else
+    max(0, cos(theta - h)) = max(0, cos theta cos h + sin theta sin h)."""
+    c = min(max(cos_ub, -1.0), 1.0)
+    if c >= cos_half:
         return 1.0
-    if theta < 0.5 * math.pi:
-        return math.cos(theta)
-    return 0.0
+    return max(c * cos_half + math.sqrt(1.0 - c * c) * sin_half, 0.0)
 
 
 @inline
@@ -95,7 +93,8 @@ def pair_bound(gt, a, lt, b):
         hx += gt.half[a, 0]
         hy += gt.half[a, 1]
         hz += gt.half[a, 2]
-    cos_n = widen(max_cosine(gt.normal_frame[a], cx, cy, cz, hx, hy, hz), gt.normal_half[a])
+    cos_n = widen(max_cosine(gt.normal_frame[a], cx, cy, cz, hx, hy, hz), gt.normal_cos[a],
+                  gt.normal_sin[a])
     volume = gt.phase_hi[a] >= 0.0
     if cos_n <= 0.0 and not volume:
         return 0.0
@@ -108,9 +107,10 @@ def pair_bound(gt, a, lt, b):
         g = min(1.0 / d2, BIG) if d2 > 0.0 else BIG
     if kind == ORIENTED:  # directions from the lights to the gather points
         c = max_cosine(lt.cone_frame[b], -cx, -cy, -cz, hx, hy, hz)
-        g *= widen(c, lt.node[b, N_CONE_HALF]) * lt.node[b, N_EMIT]
+        g *= widen(c, lt.node[b, N_CONE_COS], lt.node[b, N_CONE_SIN]) * lt.node[b, N_EMIT]
     elif not directional and lt.node[b, N_EMIT] > 0.0:  # volume VPLs' phase lobes
-        c = widen(max_cosine(lt.cone_frame[b], -cx, -cy, -cz, hx, hy, hz), lt.node[b, N_CONE_HALF])
+        c = widen(max_cosine(lt.cone_frame[b], -cx, -cy, -cz, hx, hy, hz), lt.node[b, N_CONE_COS],
+                  lt.node[b, N_CONE_SIN])
         g *= phase_bound(c, lt.node[b, N_PHASE_LO], lt.node[b, N_EMIT])
     ir, ig, ib = lt.node[b, N_INTENSITY + 0], lt.node[b, N_INTENSITY + 1], lt.node[b, N_INTENSITY + 2]
     w = gt.weight[a]
@@ -118,8 +118,9 @@ def pair_bound(gt, a, lt, b):
     if volume:
         first = max(first, phase_bound(cos_n, gt.phase_lo[a], gt.phase_hi[a]))
     m = first * (ir * w[0, 0] + ig * w[0, 1] + ib * w[0, 2])
-    if gt.lobes == 3:
-        cos_m = widen(max_cosine(gt.mirror_frame[a], cx, cy, cz, hx, hy, hz), gt.mirror_half[a])
+    if gt.lobes == 3 and gt.spec_scale[a] > 0.0:  # (0: no specular strength in the node)
+        cos_m = widen(max_cosine(gt.mirror_frame[a], cx, cy, cz, hx, hy, hz), gt.mirror_cos[a],
+                      gt.mirror_sin[a])
         d = max_d(cos_m, gt.alpha_lo[a], gt.alpha_hi[a]) * gt.spec_scale[a]
         m += d * ((ir * w[1, 0] + ig * w[1, 1] + ib * w[1, 2])
                   + gt.k_max[a] * (ir * w[2, 0] + ig * w[2, 1] + ib * w[2, 2]))

@@ -42,10 +42,14 @@ from .arrays import N_INTENSITY, LightArrays, LightNodes, gather_nodes, gather_p
 from .bounds import gather_is_wider, pair_bound
 from .pair_terms import pair_counts, pair_term, shadow_ray
 
-PENDING = 64  # shadow rays a group may queue per step
-SPLITS = 128  # most splits of one group per step
+# A group refines long stretches at a time and few groups share a step: the
+# light nodes and records a group touches stay in cache between its splits.
+# 64 groups of 64 rays cost 1.7x the bookkeeping per pair of 8 groups of 512
+# on the sky room (cuts of 4,000 pairs; /work/diag-style capture of one band).
+PENDING = 512  # shadow rays a group may queue per step
+SPLITS = 1024  # most splits of one group per step
 WINDOW_BYTES = 192 << 20  # most state of one window (regions of max_cut records)
-WINDOW = 64  # groups refined side by side (cache-friendly, yet 4,096 rays a batch)
+WINDOW = 8  # groups refined side by side (yet up to 4,096 rays a batch)
 IN_HEAP, IN_FLIGHT = 1, 2  # record flags
 
 CutConfig = namedtuple("CutConfig", [
@@ -218,7 +222,10 @@ def _evaluate(gp, gt, lp, lt, cfg, st, s, g, a, b, rec, nray):
     if not pair_counts(gp, j, lp, light):
         u[:] = 0.0  # the light point exists at another instant, or bounced too often
         return nray
-    wx, wy, wz, dist = pair_term(gp, j, lp, light, gt.lobes, u)
+    lobes = gt.lobes if gt.lobes == 3 and gt.spec_scale[a] > 0.0 else 1  # GGX if the node has it
+    wx, wy, wz, dist = pair_term(gp, j, lp, light, lobes, u)
+    for lobe in range(lobes, gt.lobes):
+        u[lobe] = 0.0
     lit = False
     for lobe in range(gt.lobes):
         if u[lobe] > 0.0:
