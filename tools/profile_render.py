@@ -2,8 +2,9 @@
 the light sum spent inside embreex's shadow-ray queries, pairs and rays per
 second, the kernel's bookkeeping per cut pair, peak resident memory.
 
-    python tools/profile_render.py [many-lights|showcase|SCENE.blend] [--lights N]
-                                   [--size W H] [--samples S] [--method M] [--repeat R]
+    python tools/profile_render.py [many-lights|showcase|sun-room|sky-room|SCENE.blend]
+                                   [--lights N] [--size W H] [--samples S] [--method M]
+                                   [--repeat R] [--window G --pending P]
 
 (Not tools/profile.py: that name would shadow the standard library's profile
 module, which cProfile imports, for every script run from tools/.)
@@ -13,7 +14,10 @@ point lights (10,000) over a floor with boxes at 32x24, 16 eye samples.
 showcase or a .blend: rendered through the add-on (bpy) as tools/render.sh
 does, at the .blend's own settings unless overridden. With --repeat R the
 scene renders R times in this process and the last is reported (the first
-includes loading compiled kernels). --cold times a first process with an
+includes loading compiled kernels). sun-room, sky-room: the interiors of
+tools/interiors.py (160x120, 4 bounces, the add-on's defaults). --window
+and --pending set the cut kernel's groups per step and shadow rays per
+group per step (cuts/refine.py WINDOW, PENDING; SPLITS = 2 x PENDING). --cold times a first process with an
 empty kernel cache (the compile) and a second one.
 
 Bookkeeping per pair = (light-sum core seconds - core seconds inside
@@ -39,6 +43,15 @@ def render_core(args):
     for _ in range(args.repeat):
         out = m.render(scene, settings)
     return out.stats
+
+
+def render_room(args):
+    sys.path.insert(0, os.path.join(REPO, "tools"))
+    import interiors
+    name = args.scene.split("-")[0]
+    for _ in range(args.repeat):
+        stats = interiors.render_mdlc(interiors.build(name, (160, 120)))[2]
+    return stats
 
 
 def render_blend(args):
@@ -122,12 +135,20 @@ def main(argv=None):
     ap.add_argument("--samples", type=int)
     ap.add_argument("--method", choices=("MDLC", "LIGHTCUTS", "EXACT"))
     ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--window", type=int, help="groups a cut step refines side by side")
+    ap.add_argument("--pending", type=int, help="shadow rays a group may queue per step")
     ap.add_argument("--cold", action="store_true",
                     help="time the compile of the kernels in a fresh process instead")
     args = ap.parse_args(argv)
     if args.cold:
         return cold_start()
-    stats = render_core(args) if args.scene == "many-lights" else render_blend(args)
+    if args.window or args.pending:
+        from mdlc_core.cuts import refine
+        refine.WINDOW = args.window or refine.WINDOW
+        refine.PENDING = args.pending or refine.PENDING
+        refine.SPLITS = 2 * refine.PENDING
+    render = {"many-lights": render_core, "sun-room": render_room, "sky-room": render_room}
+    stats = render.get(args.scene, render_blend)(args)
     report(stats)
 
 

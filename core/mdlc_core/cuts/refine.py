@@ -43,9 +43,9 @@ from .bounds import gather_is_wider, pair_bound
 from .pair_terms import pair_counts, pair_term, shadow_ray
 
 # A group refines long stretches at a time and few groups share a step: the
-# light nodes and records a group touches stay in cache between its splits.
-# 64 groups of 64 rays cost 1.7x the bookkeeping per pair of 8 groups of 512
-# on the sky room (cuts of 4,000 pairs; /work/diag-style capture of one band).
+# light nodes and records a group touches stay in cache between its splits
+# (tools/profile_render.py sky-room, cuts of 4,000 pairs: 0.46 us of
+# bookkeeping a pair, 0.62 with --window 64 --pending 64).
 PENDING = 512  # shadow rays a group may queue per step
 SPLITS = 1024  # most splits of one group per step
 WINDOW_BYTES = 192 << 20  # most state of one window (regions of max_cut records)
@@ -114,6 +114,10 @@ def new_state(groups: int, window: int, cap: int, lobes: int, roots: int,
 
 
 # ---------------------------------------------------------------- heap
+# A 4-ary max-heap (a node's children share a cache line; half the levels
+# of a binary heap). A split replaces the top by one child and pushes the
+# other: one sift down and one (short) sift up, where a pop and two pushes
+# took two of each.
 
 
 @inline
@@ -121,7 +125,7 @@ def _heap_push(hb, hr, base, n, bound, rec):
     """Push (bound, rec) on the max-heap hb/hr[base:base + n]; returns n + 1."""
     i = n
     while i > 0:
-        parent = (i - 1) >> 1
+        parent = (i - 1) >> 2
         if hb[base + parent] >= bound:
             break
         hb[base + i] = hb[base + parent]
@@ -133,26 +137,33 @@ def _heap_push(hb, hr, base, n, bound, rec):
 
 
 @inline
+def _heap_sift(hb, hr, base, n, bound, rec):
+    """Put (bound, rec) at the top of the heap of n entries in place of its
+    top, and sift it down."""
+    i = 0
+    while True:
+        child = 4 * i + 1
+        if child >= n:
+            break
+        best, value = child, hb[base + child]
+        for k in range(child + 1, min(child + 4, n)):
+            if hb[base + k] > value:
+                best, value = k, hb[base + k]
+        if value <= bound:
+            break
+        hb[base + i] = value
+        hr[base + i] = hr[base + best]
+        i = best
+    hb[base + i] = bound
+    hr[base + i] = rec
+
+
+@inline
 def _heap_pop(hb, hr, base, n):
     """Remove the top of the heap of n entries (read it before); returns n - 1."""
     n -= 1
-    if n == 0:
-        return 0
-    bound, rec = hb[base + n], hr[base + n]
-    i = 0
-    while True:
-        child = 2 * i + 1
-        if child >= n:
-            break
-        if child + 1 < n and hb[base + child + 1] > hb[base + child]:
-            child += 1
-        if hb[base + child] <= bound:
-            break
-        hb[base + i] = hb[base + child]
-        hr[base + i] = hr[base + child]
-        i = child
-    hb[base + i] = bound
-    hr[base + i] = rec
+    if n > 0:
+        _heap_sift(hb, hr, base, n, hb[base + n], hr[base + n])
     return n
 
 
@@ -266,15 +277,25 @@ def _release(st, s, cap, rec):
 
 
 @inline
-def _place(gt, lt, st, s, cap, rec):
-    """Put an evaluated record in the heap if its pair is inexact; an exact
-    one leaves (its record stays until its shadow ray returns)."""
+def _place(gt, lt, st, s, cap, rec, on_top):
+    """Put an evaluated record in the heap if its pair is inexact, in place
+    of the heap's top when on_top (the pair it was split from), else pushed;
+    an exact one leaves (its record stays until its shadow ray returns, and
+    on_top, the top is popped)."""
     a, b = st.rec_gather[rec], st.rec_light[rec]
+    base = s * cap
     if gt.left[a] >= 0 or lt.child[b, 0] >= 0:
         st.rec_flags[rec] = st.rec_flags[rec] | IN_HEAP
-        st.heap_len[s] = _heap_push(st.heap_bound, st.heap_rec, s * cap, st.heap_len[s],
-                                    pair_bound(gt, a, lt, b), rec)
-    elif st.rec_flags[rec] == 0:
+        bound = pair_bound(gt, a, lt, b)
+        if on_top:
+            _heap_sift(st.heap_bound, st.heap_rec, base, st.heap_len[s], bound, rec)
+        else:
+            st.heap_len[s] = _heap_push(st.heap_bound, st.heap_rec, base, st.heap_len[s],
+                                        bound, rec)
+        return
+    if on_top:
+        st.heap_len[s] = _heap_pop(st.heap_bound, st.heap_rec, base, st.heap_len[s])
+    if st.rec_flags[rec] == 0:
         _release(st, s, cap, rec)
 
 
@@ -306,7 +327,7 @@ def _start(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
         nray = _evaluate(gp, gt, lp, lt, cfg, st, s, g, a, b, rec, nray)
         _add_contribution(st, cfg, gp, lp, g, gt, a, lt, b, rec, 1.0)
         st.cut[g] += 1
-        _place(gt, lt, st, s, cap, rec)
+        _place(gt, lt, st, s, cap, rec, False)
     return nray
 
 
@@ -314,9 +335,7 @@ def _start(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
 def _split(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
     """Split the pair on top of slot s's heap on the side whose cluster
     looks larger; returns the new ray count."""
-    base = s * cap
-    rec = st.heap_rec[base]
-    st.heap_len[s] = _heap_pop(st.heap_bound, st.heap_rec, base, st.heap_len[s])
+    rec = st.heap_rec[s * cap]  # the top: it stays there until _place replaces or pops it
     a, b = st.rec_gather[rec], st.rec_light[rec]
     on_gather = gt.left[a] >= 0 and (lt.child[b, 0] < 0 or gather_is_wider(gt, a, lt, b))
     light = _light_rep(lt, cfg, g, b)
@@ -340,7 +359,7 @@ def _split(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
     _add_contribution(st, cfg, gp, lp, g, gt, na, lt, nb, other, 1.0)
     st.cut[g] += 1
     for r in range(2):  # one loop, not two inlined copies of the bound (compile time)
-        _place(gt, lt, st, s, cap, rec if r == 0 else other)
+        _place(gt, lt, st, s, cap, rec if r == 0 else other, r == 0)
     return nray
 
 
