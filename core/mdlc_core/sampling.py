@@ -7,7 +7,11 @@ same image, and a scene change moves points only where its data changed.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+from .jit import jit
 
 _GOLDEN = (1.0 + 5.0 ** 0.5) / 2.0
 
@@ -151,10 +155,30 @@ def frames(axis: np.ndarray) -> np.ndarray:
     return np.stack([t1, t2, axis], axis=1)
 
 
+@jit
+def _to_frames(local, axis, out):
+    for i in range(len(local)):
+        ax, ay, az = axis[i, 0], axis[i, 1], axis[i, 2]
+        first = abs(ax) < 0.9  # the helper vector: x, else y (as `frames`)
+        hx, hy = (1.0, 0.0) if first else (0.0, 1.0)
+        tx, ty, tz = -az * hy, az * hx, ax * hy - ay * hx  # axis x helper
+        inv = 1.0 / max(math.sqrt(tx * tx + ty * ty + tz * tz), 1e-30)
+        tx, ty, tz = tx * inv, ty * inv, tz * inv
+        sx, sy, sz = ay * tz - az * ty, az * tx - ax * tz, ax * ty - ay * tx  # axis x t1
+        x, y, z = local[i, 0], local[i, 1], local[i, 2]
+        out[i, 0] = x * tx + y * sx + z * ax
+        out[i, 1] = x * ty + y * sy + z * ay
+        out[i, 2] = x * tz + y * sz + z * az
+
+
 def to_frames(local: np.ndarray, axis: np.ndarray) -> np.ndarray:
     """Vectors local (N, 3), given with z along each unit axis (N, 3), in
-    world coordinates (the frames of `frames`)."""
-    return np.einsum("ni,nij->nj", local, frames(axis))
+    world coordinates (the frames of `frames`; compiled)."""
+    local = np.ascontiguousarray(local, np.float64)
+    axis = np.ascontiguousarray(np.broadcast_to(axis, local.shape), np.float64)
+    out = np.empty_like(local)
+    _to_frames(local, axis, out)
+    return out
 
 
 def stable_seed(*parts) -> int:

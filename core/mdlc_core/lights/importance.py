@@ -35,12 +35,14 @@ in a mirror is kept one in 1 / FLOOR, unbiased but noisier.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..bsdf.materials import MaterialTable
 from ..camera.model import CameraModel
+from ..jit import jit
 from ..sampling import cosine_hemisphere, rng, stratified_square, to_frames
 from ..scene import LUMINANCE
 from ..settings import VPLSettings
@@ -97,6 +99,37 @@ def pilot_points(camera: CameraModel, geometry: Geometry, materials: MaterialTab
     return PilotPoints((sh.position + steps)[keep], sh.normal[keep], reflectance[keep])
 
 
+def _f64(*arrays):
+    return [np.ascontiguousarray(x, np.float64) for x in arrays]
+
+
+@jit
+def _pilot_terms(position, normal, pick, pilot_position, pilot_normal, reflectance, clamp2,
+                 g, w, dist):
+    """Per VPL r and its k-th pilot point x = pick[r, k] (row r K + k of g,
+    w, dist): g = cos_y cos_x / max(d^2, clamp2) x x's reflectance, 0 where
+    either faces away; w the unit direction from the VPL to x, dist the
+    distance."""
+    for r in range(pick.shape[0]):
+        for k in range(pick.shape[1]):
+            row = r * pick.shape[1] + k
+            x = pick[r, k]
+            vx = pilot_position[x, 0] - position[r, 0]
+            vy = pilot_position[x, 1] - position[r, 1]
+            vz = pilot_position[x, 2] - position[r, 2]
+            d2 = vx * vx + vy * vy + vz * vz
+            d = math.sqrt(max(d2, 1e-30))
+            vx, vy, vz = vx / d, vy / d, vz / d
+            w[row, 0], w[row, 1], w[row, 2] = vx, vy, vz
+            dist[row] = d
+            cos_y = normal[r, 0] * vx + normal[r, 1] * vy + normal[r, 2] * vz
+            cos_x = -(pilot_normal[x, 0] * vx + pilot_normal[x, 1] * vy
+                      + pilot_normal[x, 2] * vz)
+            g[row] = 0.0
+            if cos_y > 0.0 and cos_x > 0.0:
+                g[row] = cos_y * cos_x * reflectance[x] / max(d2, clamp2)
+
+
 def contributions(position: np.ndarray, normal: np.ndarray, intensity: np.ndarray,
                   pilot: PilotPoints, clamp2: float, tracer: Tracer, gen) -> np.ndarray:
     """Importance (N,) of VPLs at position with normal (N, 3) and RGB
@@ -107,22 +140,17 @@ def contributions(position: np.ndarray, normal: np.ndarray, intensity: np.ndarra
     if n == 0 or len(pilot) == 0:
         return out
     lum = np.maximum(intensity @ LUMINANCE, 0.0)
+    position, normal = _f64(position, normal)
     for a in range(0, n, CHUNK):
         b = min(n, a + CHUNK)
         j = gen.integers(0, len(pilot), (b - a, K))
-        y = np.repeat(position[a:b], K, axis=0)
-        x = pilot.position[j].reshape(-1, 3)
-        v = x - y
-        d2 = np.einsum("ij,ij->i", v, v)
-        dist = np.sqrt(np.maximum(d2, 1e-30))
-        w = v / dist[:, None]
-        cos_y = np.einsum("ij,ij->i", np.repeat(normal[a:b], K, axis=0), w)
-        cos_x = -np.einsum("ij,ij->i", pilot.normal[j].reshape(-1, 3), w)
-        g = (np.clip(cos_y, 0.0, None) * np.clip(cos_x, 0.0, None)
-             * pilot.reflectance[j].ravel() / np.maximum(d2, max(clamp2, 1e-12)))
+        g, w, dist = np.empty((b - a) * K), np.empty(((b - a) * K, 3)), np.empty((b - a) * K)
+        _pilot_terms(position[a:b], normal[a:b], j, *_f64(pilot.position, pilot.normal,
+                                                          pilot.reflectance),
+                     max(clamp2, 1e-12), g, w, dist)
         rows = np.nonzero(g > 0)[0]
         if len(rows):
-            blocked = tracer.occluded(y[rows], w[rows], dist[rows])
+            blocked = tracer.occluded(position[a + rows // K], w[rows], dist[rows])
             g[rows[blocked]] = 0.0
         out[a:b] = lum[a:b] * g.reshape(-1, K).mean(axis=1)
     return out
