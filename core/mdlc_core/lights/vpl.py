@@ -69,6 +69,13 @@ def scene_sphere(geometry: Geometry) -> tuple[np.ndarray, float]:
     return 0.5 * (lo + hi).astype(np.float64), max(0.5 * float(np.linalg.norm(hi - lo)), 1e-6)
 
 
+def clamp_distance(geometry: Geometry, clamp: float) -> float:
+    """The VPL clamp distance c (m): clamp x the scene's half-diagonal. A
+    VPL's 1 / d^2 is at most 1 / c^2 (min_distance2), and the clamp's
+    compensation traces rays of length c (gather/compensation.py)."""
+    return clamp * scene_sphere(geometry)[1]
+
+
 def light_power(lights: LightPoints, scene_radius: float, cone_cos: np.ndarray) -> np.ndarray:
     """Flux (N, 3) each light point emits, W, before spot masks and spreads
     (which weight the sampled directions): I times the solid angle of its
@@ -197,7 +204,7 @@ def trace_vpls(lights: LightPoints, geometry: Geometry, materials: MaterialTable
             or len(geometry.triangles) == 0:
         return LightPoints.concatenate([])
     centre, radius = scene_sphere(geometry)
-    clamp2 = (settings.clamp * radius) ** 2
+    clamp2 = clamp_distance(geometry, settings.clamp) ** 2
     gen = rng(settings.seed + 1013)
     origin, direction, flux, li = emit_rays(lights, settings.paths, centre, radius, gen)
     group = lights.group[li]  # a path's VPLs count in its light's group

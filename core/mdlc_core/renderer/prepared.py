@@ -20,7 +20,7 @@ from ..lights.points import LightPoints
 from ..lights.scene_lights import discretise_lights
 from ..lights.tree import build_light_tree
 from ..lights.visible import visible_shapes
-from ..lights.vpl import scene_sphere, trace_vpls
+from ..lights.vpl import clamp_distance, trace_vpls
 from ..lights.world import world_grid, world_light_points
 from ..sampling import stable_seed
 from ..scene import Scene
@@ -109,7 +109,7 @@ class PreparedScene:
         indirect = settings.indirect
         self.compensation_radius = 0.0
         if self.stats.vpls and indirect.compensation and indirect.clamp > 0:
-            self.compensation_radius = indirect.clamp * scene_sphere(self.geometry)[1]
+            self.compensation_radius = clamp_distance(self.geometry, indirect.clamp)
 
     def _take(self, previous: PreparedScene, *names):
         for name in names:
@@ -195,7 +195,7 @@ class PreparedScene:
         if pilot is None or not (indirect.importance and indirect.paths > 0
                                       and indirect.bounces > 0):
             return trace(indirect)
-        clamp2 = (indirect.clamp * scene_sphere(self.geometry)[1]) ** 2
+        clamp2 = clamp_distance(self.geometry, indirect.clamp) ** 2
         plan = plan_paths(trace, indirect, pilot, clamp2, self.tracer)
         self.stats.light_paths = plan.paths
         return trace(replace(indirect, paths=plan.paths), plan.thinning)
