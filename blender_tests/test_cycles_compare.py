@@ -181,10 +181,11 @@ def test_cornell_box_with_indirect_light(name):
     box against black, which need >= 1024 pixel samples in either engine).
 
     At error ratio 0.005, so that the cut adds little to the VPLs' own
-    error, which is what this compares. At the default 0.02 the cut alone
-    differs from the exact sum over the same points by 2.7% (mean, -1.8%
-    signed) on the USD box's back wall, and the USD box measures 5.9% here;
-    at 0.005, 3.5-4.2% over seeds 0-3 (issue 15 is about this box)."""
+    error, which is what this compares: measured 2.25% (OBJ) and 2.92%
+    (USD) away from edges, Cycles seed-to-seed 1.78% and 1.54% (printed
+    below; -s shows it). At the add-on's default 0.02 (and its defaults
+    otherwise) the boxes measure 5.0% and 3.8%, the OBJ box's energy 2.5%
+    above Cycles' against 0.9% at 0.005 (issue 15)."""
     load, cycles_spp = CORNELL[name]
     scene = load((32, 32))
     ours = harness.render_mdlc(scene, eye_samples=64, indirect_paths=40000,
