@@ -183,9 +183,8 @@ def test_cornell_box_with_indirect_light(name):
     At error ratio 0.005, so that the cut adds little to the VPLs' own
     error, which is what this compares: measured 2.25% (OBJ) and 2.92%
     (USD) away from edges, Cycles seed-to-seed 1.78% and 1.54% (printed
-    below; -s shows it). At the add-on's default 0.02 (and its defaults
-    otherwise) the boxes measure 5.0% and 3.8%, the OBJ box's energy 2.5%
-    above Cycles' against 0.9% at 0.005 (issue 15)."""
+    below; -s shows it). At the add-on's default 0.02 the cut adds an
+    error of its own, brighter on average (issue 15)."""
     load, cycles_spp = CORNELL[name]
     scene = load((32, 32))
     ours = harness.render_mdlc(scene, eye_samples=64, indirect_paths=40000,
