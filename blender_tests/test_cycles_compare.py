@@ -184,7 +184,7 @@ def test_cornell_box_with_indirect_light(name):
     error, which is what this compares: measured 2.25% (OBJ) and 2.92%
     (USD) away from edges, Cycles seed-to-seed 1.78% and 1.54% (printed
     below; -s shows it). At the add-on's default 0.02 the cut adds an
-    error of its own, brighter on average (issue 15)."""
+    error of its own (issue 15)."""
     load, cycles_spp = CORNELL[name]
     scene = load((32, 32))
     ours = harness.render_mdlc(scene, eye_samples=64, indirect_paths=40000,
