@@ -21,7 +21,6 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path[:0] = [REPO, os.path.join(REPO, "blender_tests"), os.path.join(REPO, "core"),
                 os.path.join(REPO, "tools")]
 
-import numpy as np  # noqa: E402
 
 import bpy  # noqa: E402
 import harness  # noqa: E402
