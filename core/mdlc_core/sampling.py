@@ -144,22 +144,13 @@ def cosine_hemisphere(u: np.ndarray) -> np.ndarray:
     return np.stack([r * np.cos(phi), r * np.sin(phi), np.sqrt(np.maximum(0.0, 1.0 - u[:, 0]))], 1)
 
 
-def frames(axis: np.ndarray) -> np.ndarray:
-    """Orthonormal frames (N, 3, 3) whose rows are (t1, t2, axis) for unit
-    axes (N, 3)."""
-    axis = np.asarray(axis, np.float64)
-    helper = np.where((np.abs(axis[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
-    t1 = np.cross(axis, helper)
-    t1 /= np.maximum(np.linalg.norm(t1, axis=1, keepdims=True), 1e-30)
-    t2 = np.cross(axis, t1)
-    return np.stack([t1, t2, axis], axis=1)
-
-
 @jit
 def _to_frames(local, axis, out):
+    """out[i] = local[i] in the frame (t1, t2, axis[i]): t1 = axis x h
+    normalised, h the unit x (unit y where |axis_x| >= 0.9), t2 = axis x t1."""
     for i in range(len(local)):
         ax, ay, az = axis[i, 0], axis[i, 1], axis[i, 2]
-        first = abs(ax) < 0.9  # the helper vector: x, else y (as `frames`)
+        first = abs(ax) < 0.9
         hx, hy = (1.0, 0.0) if first else (0.0, 1.0)
         tx, ty, tz = -az * hy, az * hx, ax * hy - ay * hx  # axis x helper
         inv = 1.0 / max(math.sqrt(tx * tx + ty * ty + tz * tz), 1e-30)
@@ -179,6 +170,13 @@ def to_frames(local: np.ndarray, axis: np.ndarray) -> np.ndarray:
     out = np.empty_like(local)
     _to_frames(local, axis, out)
     return out
+
+
+def frames(axis: np.ndarray) -> np.ndarray:
+    """Orthonormal frames (N, 3, 3) whose rows are (t1, t2, axis) for unit
+    axes (N, 3): the images of the unit x, y and z under to_frames."""
+    axis = np.asarray(axis, np.float64)
+    return np.stack([to_frames(np.broadcast_to(e, axis.shape), axis) for e in np.eye(3)], axis=1)
 
 
 def stable_seed(*parts) -> int:
