@@ -13,11 +13,17 @@ is one the exact estimate allows too); a group ends only when none is in
 flight and its largest bound is under the threshold (or the cut is full),
 so the stopping rule is the paper's.
 
-A pair is a record: gather node, light node, and u, the lobe terms (M G V
-per unit strength and intensity) of its representative pair, which the
-child that keeps both representatives carries on (it reuses the record);
-the other child is evaluated, with one shadow ray when its unoccluded
-term is not zero. Pairs of two leaves are exact and leave the heap.
+A pair is a record: gather node, light node, the light tree's
+representative set it reads, and u, the lobe terms (M G V per unit
+strength and intensity) of its representative pair, which the child that
+keeps both representatives carries on (it reuses the record); the other
+child is evaluated, with one shadow ray when its unoccluded term is not
+zero. Pairs of two leaves are exact and leave the heap. A group's pairs
+start from its set; the other child of a gather split takes another set,
+so that the pairs of one light node with the gather nodes of a pixel weigh
+it by different representatives (one representative for all of them made
+errors that add up instead of averaging: +20% on every pixel of one set of
+the Cornell box, tools/cornell_cut.py).
 
 Memory: every group in the window owns a region of CAP = max_cut + roots
 records and heap slots; the window is sized so that its regions fit
@@ -61,7 +67,7 @@ CutState = namedtuple("CutState", [
     # per window slot
     "group", "pending", "heap_len", "free_len", "fresh",
     # per slot region (slot x cap)
-    "heap_bound", "heap_rec", "rec_gather", "rec_light", "rec_u", "rec_flags", "free",
+    "heap_bound", "heap_rec", "rec_gather", "rec_light", "rec_set", "rec_u", "rec_flags", "free",
     # per record with media (else one row of ones): the shadow ray's transmittance
     "rec_tr",
     # the step's shadow rays
@@ -106,6 +112,7 @@ def new_state(groups: int, window: int, cap: int, lobes: int, roots: int,
         np.zeros(window, np.int64), np.zeros(window, np.int64),
         np.zeros(window * cap), np.zeros(window * cap, np.int32),
         np.zeros(window * cap, np.int64), np.zeros(window * cap, np.int64),
+        np.zeros(window * cap, np.int64),
         np.zeros((window * cap, lobes)), np.zeros(window * cap, np.int8),
         np.zeros(window * cap, np.int32), np.ones((window * cap if media else 1, 3)),
         np.zeros((rays, 3), np.float32), np.zeros((rays, 3), np.float32),
@@ -183,16 +190,16 @@ def _add_contribution(st, cfg, gp, lp, g, gt, a, lt, b, rec, sign):
             s += gt.strength[a, lobe, c] * u[lobe]
         st.total[g, c] += sign * s * lt.node[b, N_INTENSITY + c] * tr[c]
     if cfg.groups > 0 or cfg.passes:
-        _add_split(st, cfg, gp, lp, g, gt, a, lt, b, u, tr, sign)
+        _add_split(st, cfg, gp, lp, g, gt, a, lt, b, st.rec_set[rec], u, tr, sign)
 
 
 @jit
-def _add_split(st, cfg, gp, lp, g, gt, a, lt, b, u, tr, sign):
+def _add_split(st, cfg, gp, lp, g, gt, a, lt, b, light_set, u, tr, sign):
     """The pair's contribution to the light group of its light
     representative and, lobe by lobe, to the light passes of its
     representatives (passes.py). Called, not inlined: only renders that
     split their light take it."""
-    light = _light_rep(lt, cfg, g, b)
+    light = lt.rep[b, light_set]
     k = lp.group[light] if cfg.groups > 0 else -1
     chain = gp.chain[_gather_rep(gt, cfg, g, a, light)] if cfg.passes else NO_CHAIN
     for c in range(3):
@@ -206,8 +213,20 @@ def _add_split(st, cfg, gp, lp, g, gt, a, lt, b, u, tr, sign):
 
 
 @inline
-def _light_rep(lt, cfg, g, b):
-    return lt.rep[b, cfg.light_sets[g]]
+def _light_rep(lt, st, rec, b):
+    """The light representative of light node b in record rec's pairs."""
+    return lt.rep[b, st.rec_set[rec]]
+
+
+@inline
+def _other_set(light_set, node, sets):
+    """A light-tree representative set other than light_set (when there is
+    one), drawn from the gather node `node`: the two children of a gather
+    split then weigh the light node with two different representatives,
+    whose errors average out within the pixel instead of adding up."""
+    if sets < 2:
+        return light_set
+    return (light_set + 1 + (node * 2654435761 >> 7) % (sets - 1)) % sets
 
 
 @inline
@@ -222,7 +241,7 @@ def _gather_rep(gt, cfg, g, a, light):
 def _evaluate(gp, gt, lp, lt, cfg, st, s, g, a, b, rec, nray):
     """Fill record rec with the pair (a, b)'s unoccluded terms; queue its
     shadow ray when they are not zero. Returns the new ray count."""
-    light = _light_rep(lt, cfg, g, b)
+    light = _light_rep(lt, st, rec, b)
     j = _gather_rep(gt, cfg, g, a, light)
     u = st.rec_u[rec]
     st.rec_gather[rec] = a
@@ -324,6 +343,7 @@ def _start(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
         if b < 0 or a < 0:
             continue
         rec = _alloc(st, s, cap)
+        st.rec_set[rec] = cfg.light_sets[g]
         nray = _evaluate(gp, gt, lp, lt, cfg, st, s, g, a, b, rec, nray)
         _add_contribution(st, cfg, gp, lp, g, gt, a, lt, b, rec, 1.0)
         st.cut[g] += 1
@@ -338,7 +358,7 @@ def _split(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
     rec = st.heap_rec[s * cap]  # the top: it stays there until _place replaces or pops it
     a, b = st.rec_gather[rec], st.rec_light[rec]
     on_gather = gt.left[a] >= 0 and (lt.child[b, 0] < 0 or gather_is_wider(gt, a, lt, b))
-    light = _light_rep(lt, cfg, g, b)
+    light = _light_rep(lt, st, rec, b)
     _add_contribution(st, cfg, gp, lp, g, gt, a, lt, b, rec, -1.0)
     if on_gather:
         first, second = gt.left[a], gt.right[a]
@@ -346,7 +366,7 @@ def _split(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
         keeps_first = _gather_rep(gt, cfg, g, first, light) == j
     else:
         first, second = lt.child[b, 0], lt.child[b, 1]
-        keeps_first = _light_rep(lt, cfg, g, first) == light
+        keeps_first = _light_rep(lt, st, rec, first) == light
     kept, new = (first, second) if keeps_first else (second, first)
     ka, kb = (kept, b) if on_gather else (a, kept)
     na, nb = (new, b) if on_gather else (a, new)
@@ -355,6 +375,8 @@ def _split(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
     st.rec_flags[rec] = st.rec_flags[rec] & IN_FLIGHT
     _add_contribution(st, cfg, gp, lp, g, gt, ka, lt, kb, rec, 1.0)
     other = _alloc(st, s, cap)
+    st.rec_set[other] = (_other_set(st.rec_set[rec], new, lt.rep.shape[1]) if on_gather
+                         else st.rec_set[rec])
     nray = _evaluate(gp, gt, lp, lt, cfg, st, s, g, na, nb, other, nray)
     _add_contribution(st, cfg, gp, lp, g, gt, na, lt, nb, other, 1.0)
     st.cut[g] += 1

@@ -111,6 +111,15 @@ def _pixel_hash(px: np.ndarray, py: np.ndarray, salt: int) -> np.ndarray:
                 ^ np.uint64(salt & 0xFFFFFFFF))
 
 
+def representative_shift(px: np.ndarray, py: np.ndarray) -> np.ndarray:
+    """(n,) int64 >= 0: the first representative set of each pixel's eye
+    samples (sample k takes shift + k, modulo the light tree's sets),
+    hashed from the pixel so that pixels sharing a set lie at random, not
+    on lines (a linear shift in px and py repeats along diagonals, and so
+    does the error a set's representatives make)."""
+    return (_pixel_hash(px, py, 0x5E75) >> np.uint64(33)).astype(np.int64)
+
+
 def _scrambled_pattern(px: np.ndarray, py: np.ndarray, spp: int, seed: int,
                        salt: int) -> np.ndarray:
     """The first spp points of a (0, 2)-sequence in every pixel, decorrelated

@@ -9,7 +9,8 @@ factor any of its lights reaches along its normal (ORIENTED spread), the
 smallest falloff offset, and R representative lights, each drawn in
 proportion to luminance (a child keeps its parent's representative with
 probability I_child / I_parent, so splitting costs one new shadow ray).
-Gather points use the R independent sets in turn: the error a fixed
+Gather points use the R independent sets in turn (and a pixel's cut
+changes set on its gather splits, cuts/refine.py): the error a fixed
 representative makes is then different for neighbouring samples and averages
 out within a pixel instead of lying on the image as a fixed pattern.
 

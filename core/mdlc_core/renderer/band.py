@@ -16,7 +16,8 @@ import numpy as np
 from ..cuts.exact import shade_exact
 from ..cuts.refine import CutResult, shade_cuts, shade_lightcuts
 from ..gather.compensation import compensation_points
-from ..gather.eye import (lens_samples, pixel_sample_positions, sample_strata, time_samples,
+from ..gather.eye import (lens_samples, pixel_sample_positions, representative_shift,
+                          sample_strata, time_samples,
                           trace_eye_samples)
 from ..gather.points import ShadingPoints, shading_points
 from ..gather.tree import build_gather_trees
@@ -228,7 +229,7 @@ def shade_band(p: PreparedScene, px: np.ndarray, py: np.ndarray, spp: int | None
                           x, y, slot, weight, lens, when, seed, segments)
     # Each sample of a pixel uses another representative set, shifted per pixel.
     sample = np.arange(len(x)) % spp
-    rep_set = sample + (px.astype(np.int64) * 7919 + py.astype(np.int64) * 104729)[slot]
+    rep_set = sample + representative_shift(px, py)[slot]
     n = len(px)
     media_emitted = np.zeros((len(x), 3))
     key = (py.astype(np.int64) * p.scene.camera.width + px)[slot] * spp + sample + seed
