@@ -11,9 +11,24 @@ import math
 
 import numpy as np
 
-from .jit import jit
+from .jit import inline, jit
 
 _GOLDEN = (1.0 + 5.0 ** 0.5) / 2.0
+_M1, _M2 = np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB)
+_M0, _M3 = np.uint64(0x9E3779B97F4A7C15), np.uint64(0xD6E8FEB86659FD93)
+_S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
+
+
+@inline
+def hash_uniform(seed, a, b, c):
+    """A uniform number in [0, 1) from four integers (compiled code):
+    splitmix64's finaliser of their mix, in unsigned 64-bit arithmetic
+    (wrapping); the same on every machine and in every process."""
+    x = np.uint64(seed) * _M0 + np.uint64(a) * _M1 + np.uint64(b) * _M2 + np.uint64(c) * _M3
+    x = (x ^ (x >> _S30)) * _M1
+    x = (x ^ (x >> _S27)) * _M2
+    x = x ^ (x >> _S31)
+    return float(x >> _S11) * (1.0 / 9007199254740992.0)
 
 
 def rng(seed: int) -> np.random.Generator:

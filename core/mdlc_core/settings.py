@@ -14,8 +14,7 @@ class CutSettings:
     group's estimate; floor: radiance (W/(m^2 sr), display white = 1) below
     which the threshold is taken relative to the floor instead, so black
     regions do not refine to the limit; max_cut: most pairs per cut (per
-    pixel, or per gather point for Lightcuts); representatives: independent
-    representative sets in the light tree; pixel_pairs: MDLC's pairs may
+    pixel, or per gather point for Lightcuts); pixel_pairs: MDLC's pairs may
     keep a bound of error_ratio x the pixel's estimate x min(1,
     sqrt(pixel_pairs / cut size)): a pixel's error is the sum of the errors
     of its cut's pairs, which grows like the square root of their number
@@ -27,7 +26,6 @@ class CutSettings:
     error_ratio: float = 0.02
     floor: float = 1e-3
     max_cut: int = 4000
-    representatives: int = 8
     pixel_pairs: float = 20.0
 
 

@@ -1,10 +1,10 @@
 """Eye-sample patterns (gather/eye.py): time instants stratified per pixel
 and not paired with the sub-pixel positions the same way in every pixel;
-representative sets that fall on pixels at random."""
+light seeds of their own for every pixel and pass."""
 import numpy as np
 
 from mdlc_core.camera.pixel_filter import PixelFilter
-from mdlc_core.gather.eye import pixel_sample_positions, representative_shift, time_samples
+from mdlc_core.gather.eye import light_seeds, pixel_sample_positions, time_samples
 
 
 def test_time_instants_are_stratified_and_unpaired():
@@ -74,23 +74,18 @@ def test_pixel_samples_are_stratified_along_each_axis():
     assert (x2.reshape(-1, spp)[::-1] - np.repeat(px, spp).reshape(-1, spp) == ux).all()
 
 
-def test_pixels_sharing_a_representative_set_lie_at_random():
-    """A pixel's cut weighs each light cluster by the representatives of
-    its set (of 8): pixels of one set show the same error, which must be
-    noise, not lines. The linear shift this replaced (px x 7919 + py x
-    104729, 7919 = -1 and 104729 = 1 modulo 8) gave every pixel the set of
-    its diagonal neighbour, and the Cornell box one bright diagonal in 8."""
-    sets = 8
+def test_pixels_and_passes_draw_their_own_light_seeds():
+    """Each pixel's cut draws its light representatives from its own seed
+    (cuts/refine.py), and so does each pass over it (viewport passes, the
+    edge pass): no two pixels or passes share one, the same pixel and pass
+    always get the same, in any band."""
+    spp = 16
     px, py = np.meshgrid(np.arange(64), np.arange(64))
-    shift = (representative_shift(px.ravel(), py.ravel()) % sets).reshape(64, 64)
-    assert (shift >= 0).all()
-    # Each set takes its share of pixels, and any neighbour (along a row,
-    # a column or a diagonal) has the same set by chance only (1 in 8).
-    counts = np.bincount(shift.ravel(), minlength=sets) / shift.size
-    assert np.abs(counts - 1 / sets).max() < 0.02
-    for a, b in [(shift[:, 1:], shift[:, :-1]), (shift[1:], shift[:-1]),
-                 (shift[1:, 1:], shift[:-1, :-1]), (shift[1:, :-1], shift[:-1, 1:])]:
-        assert abs((a == b).mean() - 1 / sets) < 0.02
-    # The same pixel always gets the same shift, in any band.
-    assert (representative_shift(px.ravel()[::-1], py.ravel()[::-1])[::-1] % sets
-            == shift.ravel()).all()
+    px, py = px.ravel(), py.ravel()
+    first = light_seeds(px, py, seed=0)
+    again = light_seeds(px, py, seed=1)
+    assert (first >= 0).all() and (again >= 0).all()
+    # The samples' ranges [seed, seed + spp) of every pixel and both passes are apart.
+    starts = np.sort(np.concatenate([first, again]))
+    assert np.diff(starts).min() >= spp
+    assert (light_seeds(px[::-1], py[::-1], seed=0)[::-1] == first).all()

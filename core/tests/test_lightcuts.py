@@ -8,7 +8,7 @@ from mdlc_core.cuts.arrays import gather_nodes, gather_points, light_arrays, lig
 from mdlc_core.cuts.bounds import pair_bounds
 from mdlc_core.cuts.exact import shade_exact
 from mdlc_core.cuts.pair_terms import pair_terms
-from mdlc_core.cuts.refine import shade_lightcuts
+from mdlc_core.cuts.refine import light_representatives, shade_lightcuts
 from mdlc_core.gather.points import ShadingPoints
 from mdlc_core.gather.tree import build_gather_trees
 from mdlc_core.lights.points import DIRECTIONAL, OMNI, ORIENTED, LightPoints, make_points
@@ -99,7 +99,7 @@ def leaf_sets(tree):
 def test_tree_partitions_the_lights(builder):
     lights = mixed_lights()
     lights.intensity[::37] = 0.0  # zero-power lights stay out of the tree
-    tree = build_light_tree(lights, builder, representatives=3)
+    tree = build_light_tree(lights, builder)
     sets = leaf_sets(tree)
     under = np.concatenate([sets[r] for r in tree.roots])
     assert sorted(under) == sorted(np.nonzero(lights.intensity.sum(1) > 0)[0])
@@ -111,10 +111,46 @@ def test_tree_partitions_the_lights(builder):
         assert (tree.lo[node] <= lights.position[leaves].min(0) + 1e-12).all()
         assert (tree.hi[node] >= lights.position[leaves].max(0) - 1e-12).all()
         assert len(set(lights.kind[leaves])) == 1
-        assert set(tree.rep[:, node]) <= set(leaves)
         if lights.kind[leaves[0]] == ORIENTED:
             cos = lights.normal[leaves] @ tree.axis[node]
             assert (np.arccos(np.clip(cos, -1, 1)) <= tree.half[node] + 1e-9).all()
+
+
+def test_light_representatives_follow_luminance_and_stay_with_their_child():
+    """A node's representative under a seed (cuts/refine.py's walk) is one
+    of its lights, drawn in proportion to luminance over seeds, and the
+    child that holds it has the same representative under the same seed
+    (so a split reuses the pair's record)."""
+    lights = mixed_lights()
+    tree = build_light_tree(lights, "agglomerative")
+    lt = light_nodes(tree)
+    sets = leaf_sets(tree)
+    seeds = np.arange(20000, dtype=np.int64) * 7 + 3
+    out = np.zeros(len(seeds), np.int64)
+    inner = np.nonzero(tree.left >= 0)[0]
+    nodes = inner[np.argsort(-np.array([len(sets[n]) for n in inner]))[[0, 5, 40]]]
+    for node in nodes:
+        leaves = np.array(sets[node])
+        light_representatives(lt, np.full(len(seeds), lt.new_id[node]), seeds, out)
+        assert set(out) <= set(leaves)
+        share = tree.lum[leaves] / tree.lum[leaves].sum()
+        seen = np.bincount(out, minlength=len(lights))[leaves] / len(seeds)
+        # binomial: within 4.5 standard deviations for every light
+        sigma = np.sqrt(share * (1 - share) / len(seeds))
+        assert (np.abs(seen - share) <= 4.5 * sigma + 1e-12).all()
+        # the child whose subtree holds the representative keeps it
+        left, right = lt.child[lt.new_id[node]]
+        child = np.where(lt.new_id[out] < right, left, right)
+        again = np.zeros_like(out)
+        light_representatives(lt, child, seeds, again)
+        assert (again == out).all()
+    # Different seeds draw independently: two seeds apart agree as often as chance.
+    node = lt.new_id[nodes[0]]
+    a, b = np.zeros_like(out), np.zeros_like(out)
+    light_representatives(lt, np.full(len(seeds), node), seeds, a)
+    light_representatives(lt, np.full(len(seeds), node), seeds + 1, b)
+    share = tree.lum[np.array(sets[nodes[0]])] / tree.lum[np.array(sets[nodes[0]])].sum()
+    assert abs((a == b).mean() - (share ** 2).sum()) < 0.02
 
 
 def gather_leaf_sets(gather, node):

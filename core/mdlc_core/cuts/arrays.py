@@ -33,7 +33,8 @@ LightArrays = namedtuple("LightArrays", ["point", "spot_to_local", "intensity", 
 N_CENTRE, N_HALF, N_INTENSITY, N_FALLOFF, N_CLAMP, N_CONE_COS = 0, 3, 6, 9, 10, 11
 N_EMIT, N_DIAGONAL, N_KIND, N_PHASE_LO, N_CONE_SIN = 12, 13, 14, 15, 16
 N_COLUMNS = 17
-LightNodes = namedtuple("LightNodes", ["node", "cone_frame", "child", "rep", "new_id"])
+LightNodes = namedtuple("LightNodes", ["node", "cone_frame", "child", "left_share", "light",
+                                       "new_id"])
 GatherPoints = namedtuple("GatherPoints", [
     "position", "normal", "geometric_normal", "wo", "alpha", "time", "steps", "terminator",
     "cutoff", "chain", "volume", "phase_g", "bounce_limit"])
@@ -41,7 +42,7 @@ GatherNodes = namedtuple("GatherNodes", [
     "lobes", "width", "strength", "weight", "centre", "half", "diagonal", "normal_frame",
     "normal_half", "normal_cos", "normal_sin", "mirror_frame", "mirror_half", "mirror_cos",
     "mirror_sin", "alpha_lo", "alpha_hi", "spec_scale", "k_max",
-    "phase_lo", "phase_hi", "surface", "rep", "left", "right", "roots", "rep_set"])
+    "phase_lo", "phase_hi", "surface", "rep", "left", "right", "roots", "light_seed"])
 
 
 def _f(x):
@@ -102,10 +103,13 @@ def light_nodes(tree: LightTree) -> LightNodes:
     sine of the emission cone's half-angle (bounds.widen), largest emission
     factor (OMNI: the largest phase |g|), box diagonal,
     kind, the smallest phase |g| of OMNI nodes), cone_frame (N, 3, 3) of
-    the emission cones, child (N, 2) (-1: a leaf), rep (N, R)
-    representative light points per set (light point indices, as in
-    LightPoints), new_id (len(tree),) the new number of each node of the
-    tree (-1 for nodes under no root: lights of zero power, left out)."""
+    the emission cones, child (N, 2) (-1: a leaf; the first child is the
+    next node, its subtree ends where the second's starts), left_share (N,)
+    the first child's share of the node's luminance (the probability that
+    the node's representative lies under it), light (N,) a leaf's light
+    point (index as in LightPoints; -1 for inner nodes), new_id (len(tree),)
+    the new number of each node of the tree (-1 for nodes under no root:
+    lights of zero power, left out; light point i is tree node i)."""
     order = np.zeros(len(tree), np.int64)
     n = _preorder(_i(tree.left), _i(tree.right), _i(tree.roots), order,
                   np.zeros(len(tree) + 1, np.int64))
@@ -126,9 +130,13 @@ def light_nodes(tree: LightTree) -> LightNodes:
     node[:, N_KIND] = tree.kind[order]
     node[:, N_PHASE_LO] = tree.phase_lo[order]
     left, right = tree.left[order], tree.right[order]
-    child = np.stack([np.where(left >= 0, new_id[left], -1),
-                      np.where(right >= 0, new_id[right], -1)], axis=1)
-    return LightNodes(node, _f(frames(tree.axis[order])), _i(child), _i(tree.rep[:, order].T),
+    inner = left >= 0
+    child = np.stack([np.where(inner, new_id[left], -1),
+                      np.where(inner, new_id[right], -1)], axis=1)
+    lum = tree.lum[order]
+    share = np.where(inner, tree.lum[np.maximum(left, 0)] / np.where(lum > 0, lum, 1.0), 0.0)
+    light = np.where(inner, -1, order)  # leaves are the tree's first nodes, one per light point
+    return LightNodes(node, _f(frames(tree.axis[order])), _i(child), _f(share), _i(light),
                       new_id)
 
 
@@ -176,4 +184,4 @@ def gather_nodes(gather: GatherTree) -> GatherNodes:
                        *glossy,
                        _f(np.where(gather.phase_hi >= 0, gather.phase_lo, -1.0)),
                        _f(gather.phase_hi), _i(gather.surface), _i(gather.rep), _i(gather.left),
-                       _i(gather.right), _i(gather.roots), _i(gather.rep_set))
+                       _i(gather.right), _i(gather.roots), _i(gather.light_seed))

@@ -13,17 +13,24 @@ is one the exact estimate allows too); a group ends only when none is in
 flight and its largest bound is under the threshold (or the cut is full),
 so the stopping rule is the paper's.
 
-A pair is a record: gather node, light node, the light tree's
-representative set it reads, and u, the lobe terms (M G V per unit
-strength and intensity) of its representative pair, which the child that
-keeps both representatives carries on (it reuses the record); the other
-child is evaluated, with one shadow ray when its unoccluded term is not
-zero. Pairs of two leaves are exact and leave the heap. A group's pairs
-start from its set; the other child of a gather split takes another set,
-so that the pairs of one light node with the gather nodes of a pixel weigh
-it by different representatives (one representative for all of them made
-errors that add up instead of averaging: +20% on every pixel of one set of
-the Cornell box, tools/cornell_cut.py).
+A pair is a record: gather node, light node, the seed of its light
+representative, and u, the lobe terms (M G V per unit strength and
+intensity) of its representative pair, which the child that keeps both
+representatives carries on (it reuses the record); the other child is
+evaluated, with one shadow ray when its unoccluded term is not zero. Pairs
+of two leaves are exact and leave the heap.
+
+Light representatives (Stochastic Lightcuts, Yuksel 2019): a node's
+representative under a seed is the leaf a walk down its subtree reaches,
+taking each child with its share of luminance by a hash of (seed, node);
+the child that holds it reaches the same leaf, so it keeps the record. A
+group's pairs start from its seed (one per pixel, or per gather point for
+Lightcuts); the other child of a gather split takes another seed, so that
+one light node's pairs with a pixel's gather nodes weigh it by different
+representatives. Representatives stored in the tree (8 sets shared by
+every pixel) made errors that every pixel of a set shared: the Cornell
+box's smooth walls were 2.5% too bright at the default error ratio, and
+-2.7% to +2.5% with other tree seeds (tools/cornell_cut.py).
 
 Memory: every group in the window owns a region of CAP = max_cut + roots
 records and heap slots; the window is sized so that its regions fit
@@ -41,6 +48,7 @@ from ..gather.tree import GatherTree, point_trees
 from ..jit import inline, jit
 from ..lights.tree import LightTree
 from ..passes import NO_CHAIN, SLOTS, lobe_slot
+from ..sampling import hash_uniform
 from ..scene import LUMINANCE
 from ..settings import CutSettings
 from ..trace.tracer import Tracer
@@ -59,7 +67,7 @@ WINDOW = 8  # groups refined side by side (yet up to 4,096 rays a batch)
 IN_HEAP, IN_FLIGHT = 1, 2  # record flags
 
 CutConfig = namedtuple("CutConfig", [
-    "error_ratio", "floor", "pixel_pairs", "max_cut", "roots", "luminance", "light_sets",
+    "error_ratio", "floor", "pixel_pairs", "max_cut", "roots", "luminance", "light_seeds",
     "gather_sets", "pending", "splits", "groups", "passes", "media"])
 CutState = namedtuple("CutState", [
     # per group
@@ -67,7 +75,7 @@ CutState = namedtuple("CutState", [
     # per window slot
     "group", "pending", "heap_len", "free_len", "fresh",
     # per slot region (slot x cap)
-    "heap_bound", "heap_rec", "rec_gather", "rec_light", "rec_set", "rec_u", "rec_flags", "free",
+    "heap_bound", "heap_rec", "rec_gather", "rec_light", "rec_seed", "rec_u", "rec_flags", "free",
     # per record with media (else one row of ones): the shadow ray's transmittance
     "rec_tr",
     # the step's shadow rays
@@ -190,16 +198,16 @@ def _add_contribution(st, cfg, gp, lp, g, gt, a, lt, b, rec, sign):
             s += gt.strength[a, lobe, c] * u[lobe]
         st.total[g, c] += sign * s * lt.node[b, N_INTENSITY + c] * tr[c]
     if cfg.groups > 0 or cfg.passes:
-        _add_split(st, cfg, gp, lp, g, gt, a, lt, b, st.rec_set[rec], u, tr, sign)
+        _add_split(st, cfg, gp, lp, g, gt, a, lt, b, st.rec_seed[rec], u, tr, sign)
 
 
 @jit
-def _add_split(st, cfg, gp, lp, g, gt, a, lt, b, light_set, u, tr, sign):
+def _add_split(st, cfg, gp, lp, g, gt, a, lt, b, seed, u, tr, sign):
     """The pair's contribution to the light group of its light
     representative and, lobe by lobe, to the light passes of its
     representatives (passes.py). Called, not inlined: only renders that
     split their light take it."""
-    light = lt.rep[b, light_set]
+    light = _descend(lt, b, seed)
     k = lp.group[light] if cfg.groups > 0 else -1
     chain = gp.chain[_gather_rep(gt, cfg, g, a, light)] if cfg.passes else NO_CHAIN
     for c in range(3):
@@ -213,20 +221,34 @@ def _add_split(st, cfg, gp, lp, g, gt, a, lt, b, light_set, u, tr, sign):
 
 
 @inline
-def _light_rep(lt, st, rec, b):
-    """The light representative of light node b in record rec's pairs."""
-    return lt.rep[b, st.rec_set[rec]]
+def _descend(lt, b, seed):
+    """The light point representing light node b under `seed`: a walk down
+    b's subtree, to each node's first child with its luminance share."""
+    while lt.child[b, 0] >= 0:
+        b = lt.child[b, 0] if hash_uniform(seed, 0, b, 0) < lt.left_share[b] else lt.child[b, 1]
+    return lt.light[b]
+
+
+@jit
+def light_representatives(lt, nodes, seeds, out):
+    """out[k] = the light point representing node nodes[k] under seeds[k]
+    (_descend; for tests and tools)."""
+    for k in range(len(nodes)):
+        out[k] = _descend(lt, nodes[k], seeds[k])
 
 
 @inline
-def _other_set(light_set, node, sets):
-    """A light-tree representative set other than light_set (when there is
-    one), drawn from the gather node `node`: the two children of a gather
-    split then weigh the light node with two different representatives,
+def _light_rep(lt, st, rec, b):
+    """The light representative of light node b in record rec's pairs."""
+    return _descend(lt, b, st.rec_seed[rec])
+
+
+@inline
+def _other_seed(seed, node):
+    """The light seed of the new child `node` of a gather split: the two
+    children then weigh the light node with independent representatives,
     whose errors average out within the pixel instead of adding up."""
-    if sets < 2:
-        return light_set
-    return (light_set + 1 + (node * 2654435761 >> 7) % (sets - 1)) % sets
+    return int(hash_uniform(seed, 1, node, 0) * 9007199254740992.0)
 
 
 @inline
@@ -343,7 +365,7 @@ def _start(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
         if b < 0 or a < 0:
             continue
         rec = _alloc(st, s, cap)
-        st.rec_set[rec] = cfg.light_sets[g]
+        st.rec_seed[rec] = cfg.light_seeds[g]
         nray = _evaluate(gp, gt, lp, lt, cfg, st, s, g, a, b, rec, nray)
         _add_contribution(st, cfg, gp, lp, g, gt, a, lt, b, rec, 1.0)
         st.cut[g] += 1
@@ -366,7 +388,7 @@ def _split(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
         keeps_first = _gather_rep(gt, cfg, g, first, light) == j
     else:
         first, second = lt.child[b, 0], lt.child[b, 1]
-        keeps_first = _light_rep(lt, st, rec, first) == light
+        keeps_first = lt.new_id[light] < second  # in the first child's subtree
     kept, new = (first, second) if keeps_first else (second, first)
     ka, kb = (kept, b) if on_gather else (a, kept)
     na, nb = (new, b) if on_gather else (a, new)
@@ -375,8 +397,7 @@ def _split(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
     st.rec_flags[rec] = st.rec_flags[rec] & IN_FLIGHT
     _add_contribution(st, cfg, gp, lp, g, gt, ka, lt, kb, rec, 1.0)
     other = _alloc(st, s, cap)
-    st.rec_set[other] = (_other_set(st.rec_set[rec], new, lt.rep.shape[1]) if on_gather
-                         else st.rec_set[rec])
+    st.rec_seed[other] = _other_seed(st.rec_seed[rec], new) if on_gather else st.rec_seed[rec]
     nray = _evaluate(gp, gt, lp, lt, cfg, st, s, g, na, nb, other, nray)
     _add_contribution(st, cfg, gp, lp, g, gt, na, lt, nb, other, 1.0)
     st.cut[g] += 1
@@ -474,7 +495,7 @@ def shade_cuts(points: ShadingPoints, gather: GatherTree, floor: np.ndarray,
                         np.asarray(0.0 if pixel_pairs is None else pixel_pairs, np.float64),
                         (groups,))), int(max(1, settings.max_cut)),
                     np.ascontiguousarray(roots, np.int64), LUMINANCE,
-                    np.ascontiguousarray(gt.rep_set % tree.rep.shape[1], np.int64),
+                    np.ascontiguousarray(gt.light_seed, np.int64),
                     int(gt.rep.shape[0]), PENDING, SPLITS, int(light_groups), bool(light_passes),
                     int(media is not None))
     gp = gather_points(points)

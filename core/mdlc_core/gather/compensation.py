@@ -15,7 +15,7 @@ surface gather point traces one cosine-distributed ray of length c; a hit
 becomes a compensation gather point at y with lobe weights
 (x's diffuse weight x pi x (1 - d^2 / c^2)) times y's own lobes
 (albedo / pi, F0, white), in the same pixel, time instant and
-representative set.
+light seed.
 
 Bounces stay those of the scene: y adds one, so a point of level k
 (descending from an eye gather point through k compensation rays) sees
@@ -77,7 +77,7 @@ def _level(points: ShadingPoints, key: np.ndarray, geometry: Geometry,
     terminator, cutoff = hit_terminators(geometry, tri, hu, hv, sh.geometric_normal)
     smooth = bool((cutoff > 0).any())
     return ShadingPoints(sh.position, sh.normal, sh.geometric_normal, -d, lobes.alpha,
-                         coefficient, points.rep_set[src], points.time[src],
+                         coefficient, points.light_seed[src], points.time[src],
                          terminator if smooth else None, cutoff if smooth else None,
                          points.chain[src],
                          bounce_limit=points.bounce_limit[src] - 1), src

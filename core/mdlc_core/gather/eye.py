@@ -111,13 +111,13 @@ def _pixel_hash(px: np.ndarray, py: np.ndarray, salt: int) -> np.ndarray:
                 ^ np.uint64(salt & 0xFFFFFFFF))
 
 
-def representative_shift(px: np.ndarray, py: np.ndarray) -> np.ndarray:
-    """(n,) int64 >= 0: the first representative set of each pixel's eye
-    samples (sample k takes shift + k, modulo the light tree's sets),
-    hashed from the pixel so that pixels sharing a set lie at random, not
-    on lines (a linear shift in px and py repeats along diagonals, and so
-    does the error a set's representatives make)."""
-    return (_pixel_hash(px, py, 0x5E75) >> np.uint64(33)).astype(np.int64)
+def light_seeds(px: np.ndarray, py: np.ndarray, seed: int) -> np.ndarray:
+    """(n,) int64 >= 0: the light seed of each pixel's first eye sample
+    (sample k takes it + k; cuts/refine.py draws light representatives
+    from it), hashed from the pixel and the pass's seed: neighbouring
+    pixels, and the passes a viewport or an edge pass adds up, draw
+    independent representatives, whose errors average out."""
+    return (_pixel_hash(px, py, 0x5E75 + 7919 * seed) >> np.uint64(11)).astype(np.int64)
 
 
 def _scrambled_pattern(px: np.ndarray, py: np.ndarray, spp: int, seed: int,

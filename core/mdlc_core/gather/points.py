@@ -18,8 +18,8 @@ class ShadingPoints:
     """P gather points to light: position, normal (shading, facing the eye),
     geometric_normal, wo (unit, towards the eye) (P, 3); alpha (P,) GGX
     roughness; coefficient (P, L, 3) RGB weight of each lobe's term: L = 1
-    (diffuse only) or 3 (diffuse, specular F0, specular white); rep_set (P,)
-    which of the light tree's representative sets each point uses; time
+    (diffuse only) or 3 (diffuse, specular F0, specular white); light_seed (P,)
+    the seed of the light representatives its cuts draw (cuts/refine.py); time
     (P,) its time instant (shadow rays are traced then); terminator (P, 3)
     and terminator_cutoff (P,): where shadow rays of smooth-shaded surfaces
     start near the terminator (trace/shadow.py; None: flat, no offset);
@@ -40,7 +40,7 @@ class ShadingPoints:
     wo: np.ndarray
     alpha: np.ndarray
     coefficient: np.ndarray
-    rep_set: np.ndarray | None = None
+    light_seed: np.ndarray | None = None
     time: np.ndarray | None = None
     terminator: np.ndarray | None = None
     terminator_cutoff: np.ndarray | None = None
@@ -50,8 +50,8 @@ class ShadingPoints:
     bounce_limit: np.ndarray | None = None
 
     def __post_init__(self):
-        if self.rep_set is None:
-            self.rep_set = np.zeros(len(self.position), np.int64)
+        if self.light_seed is None:
+            self.light_seed = np.zeros(len(self.position), np.int64)
         if self.time is None:
             self.time = np.zeros(len(self.position), np.int32)
         if self.chain is None:
@@ -70,7 +70,7 @@ class ShadingPoints:
         smooth = self.terminator is not None
         return ShadingPoints(self.position[idx], self.normal[idx], self.geometric_normal[idx],
                              self.wo[idx], self.alpha[idx], self.coefficient[idx],
-                             self.rep_set[idx], self.time[idx],
+                             self.light_seed[idx], self.time[idx],
                              self.terminator[idx] if smooth else None,
                              self.terminator_cutoff[idx] if smooth else None,
                              self.chain[idx], self.volume[idx], self.phase_g[idx],
@@ -98,7 +98,7 @@ class ShadingPoints:
             join([a.position, b.position]), join([a.normal, b.normal]),
             join([a.geometric_normal, b.geometric_normal]), join([a.wo, b.wo]),
             join([a.alpha, b.alpha]), join([coefficient(a), coefficient(b)]),
-            join([a.rep_set, b.rep_set]), join([a.time, b.time]),
+            join([a.light_seed, b.light_seed]), join([a.time, b.time]),
             join([terminator(a), terminator(b)]) if smooth else None,
             join([cutoff(a), cutoff(b)]) if smooth else None,
             join([a.chain, b.chain]), join([a.volume, b.volume]), join([a.phase_g, b.phase_g]),
@@ -109,7 +109,7 @@ class ShadingPoints:
         return self.coefficient.shape[1]
 
 
-def shading_points(s: EyeSamples, lit: np.ndarray, rep_set: np.ndarray) -> ShadingPoints:
+def shading_points(s: EyeSamples, lit: np.ndarray, light_seed: np.ndarray) -> ShadingPoints:
     """The eye samples `lit` as gather points: lobe weights times the filter
     weight S_j; three lobes only when some point is glossy."""
     weight = s.weight[lit, None] * s.throughput[lit]  # S_j x what mirrors and glass pass
@@ -125,6 +125,6 @@ def shading_points(s: EyeSamples, lit: np.ndarray, rep_set: np.ndarray) -> Shadi
     cutoff = np.where(offset.any(axis=1), s.terminator_cutoff[lit], 0.0)
     smooth = bool((cutoff > 0).any())
     return ShadingPoints(s.position[lit], s.normal[lit], s.geometric_normal[lit],
-                         -s.direction[lit], s.alpha[lit], coefficient, rep_set, s.time[lit],
+                         -s.direction[lit], s.alpha[lit], coefficient, light_seed, s.time[lit],
                          offset if smooth else None, cutoff if smooth else None,
                          s.chain[lit])

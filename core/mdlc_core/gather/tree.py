@@ -48,7 +48,7 @@ class GatherTree:
     surface (N,) surface points (not volume); rep (R, N) representative gather points (indices into the
     ShadingPoints, -1 empty); left, right (N,) children or -1; roots
     (groups,) root node per group (-1 for a group without gather points);
-    rep_set (groups,) the light tree's representative set of the group (that
+    light_seed (groups,) the seed of the group's light representatives (that
     of its first gather point).
     """
     lo: np.ndarray
@@ -70,7 +70,7 @@ class GatherTree:
     left: np.ndarray
     right: np.ndarray
     roots: np.ndarray
-    rep_set: np.ndarray
+    light_seed: np.ndarray
     width: int
 
     @property
@@ -133,7 +133,7 @@ def build_gather_trees(points: ShadingPoints, group: np.ndarray, groups: int, sc
                       m_axis if glossy else None, m_half if glossy else None,
                       a_lo if glossy else None, a_hi if glossy else None,
                       c_min if glossy else None, phase_lo, phase_hi, surface, rep, left, right,
-                      roots, points.rep_set[np.minimum(start, max(0, p - 1))], width)
+                      roots, points.light_seed[np.minimum(start, max(0, p - 1))], width)
 
 
 def point_trees(points: ShadingPoints) -> GatherTree:

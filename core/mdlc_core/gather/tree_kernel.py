@@ -21,25 +21,9 @@ import math
 import numpy as np
 
 from ..jit import inline, jit
+from ..sampling import hash_uniform
 
 EMPTY = -1.0  # cone half-angle of an empty node
-
-
-_M1, _M2 = np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB)
-_GOLDEN, _M3 = np.uint64(0x9E3779B97F4A7C15), np.uint64(0xD6E8FEB86659FD93)
-_S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
-
-
-@inline
-def _uniform(seed, g, node, k):
-    """A uniform number in [0, 1) from (seed, group, node, set): splitmix64's
-    finaliser of their mix, in unsigned 64-bit arithmetic (wrapping)."""
-    x = (np.uint64(seed) * _GOLDEN + np.uint64(g) * _M1 + np.uint64(node) * _M2
-         + np.uint64(k) * _M3)
-    x = (x ^ (x >> _S30)) * _M1
-    x = (x ^ (x >> _S27)) * _M2
-    x = x ^ (x >> _S31)
-    return float(x >> _S11) * (1.0 / 9007199254740992.0)
 
 
 @inline
@@ -238,7 +222,7 @@ def build_nodes(key, position, normal, coefficient, volume, phase_g, mirror, alp
             # strength_child / strength_parent (in luminance; by count if dark)
             share = lum[a] / lum[i] if lum[i] > 0.0 else count[a] / count[i]
             for r in range(sets):
-                rep[r, i] = rep[r, a] if _uniform(seed, g, node, r) < share else rep[r, b]
+                rep[r, i] = rep[r, a] if hash_uniform(seed, g, node, r) < share else rep[r, b]
         # effective nodes: a node with one non-empty child stands for that child
         for node in range(size, width):
             eff[node] = base + node if count[base + node] > 0 else -1

@@ -6,13 +6,11 @@ holds the summed RGB intensity of its lights, a bounding box of their
 positions (DIRECTIONAL: of their unit directions), a cone bounding their
 emission normals (ORIENTED; half-angle pi elsewhere), the largest emission
 factor any of its lights reaches along its normal (ORIENTED spread), the
-smallest falloff offset, and R representative lights, each drawn in
-proportion to luminance (a child keeps its parent's representative with
-probability I_child / I_parent, so splitting costs one new shadow ray).
-Gather points use the R independent sets in turn (and a pixel's cut
-changes set on its gather splits, cuts/refine.py): the error a fixed
-representative makes is then different for neighbouring samples and averages
-out within a pixel instead of lying on the image as a fixed pattern.
+smallest falloff offset. Representatives are not stored: a cut draws a
+node's representative light in proportion to luminance as it needs one,
+by a hashed walk down the node's subtree (cuts/refine.py, Stochastic
+Lightcuts, Yuksel 2019), so that every pixel has its own and their errors
+are noise rather than an offset that all pixels share.
 
 Two builders, measured in tools/bench_lightcuts.py:
 - "agglomerative": parallel locally-ordered clustering (Walter et al. 2008,
@@ -28,7 +26,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..sampling import rng
 from ..scene import LUMINANCE
 from .points import DIRECTIONAL, KINDS, OMNI, ORIENTED, LightPoints
 
@@ -46,7 +43,7 @@ class LightTree:
     without spread; OMNI: the largest phase |g|, 0 for isotropic points)
     and phase_lo (N,) the smallest phase |g| of OMNI nodes; falloff_min, clamp_min (N,) m^2, the smallest falloff offset and
     d^2 clamp of its lights; kind (N,); left, right (N,) children or -1;
-    rep (R, N) representative light points, one row per set; roots: one node
+    roots: one node
     per kind (and, for light points that exist at one time instant only, per
     kind and instant) present; root_time (roots,) that instant, -1 for the
     trees of light points that always exist.
@@ -63,7 +60,6 @@ class LightTree:
     kind: np.ndarray
     left: np.ndarray
     right: np.ndarray
-    rep: np.ndarray
     roots: np.ndarray
     root_time: np.ndarray
     phase_lo: np.ndarray
@@ -120,7 +116,7 @@ def _metric(lum, lo, hi, half, c2):
 class _Builder:
     """Growing node arrays; leaves first."""
 
-    def __init__(self, lights: LightPoints, capacity: int, representatives: int):
+    def __init__(self, lights: LightPoints, capacity: int):
         m = len(lights)
         self.n = m
         directional = lights.kind == DIRECTIONAL
@@ -153,10 +149,8 @@ class _Builder:
         self.kind[:m] = lights.kind
         self.left = np.full(capacity, -1, np.int64)
         self.right = np.full(capacity, -1, np.int64)
-        self.rep = np.zeros((representatives, capacity), np.int64)
-        self.rep[:, :m] = np.arange(m)
 
-    def merge(self, a: np.ndarray, b: np.ndarray, gen: np.random.Generator) -> np.ndarray:
+    def merge(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """New parents of node pairs (a[k], b[k]); returns their indices."""
         k = len(a)
         idx = np.arange(self.n, self.n + k)
@@ -173,30 +167,27 @@ class _Builder:
         self.clamp_min[idx] = np.minimum(self.clamp_min[a], self.clamp_min[b])
         self.kind[idx] = self.kind[a]
         self.left[idx], self.right[idx] = a, b
-        share = self.lum[a] / np.maximum(self.lum[idx], 1e-300)
-        pick = gen.random((len(self.rep), k)) < share
-        self.rep[:, idx] = np.where(pick, self.rep[:, a], self.rep[:, b])
         return idx
 
     def finish(self, roots: list[int], root_time: list[int]) -> LightTree:
         n = self.n
         return LightTree(self.lo[:n], self.hi[:n], self.intensity[:n], self.lum[:n],
                          self.axis[:n], self.half[:n], self.emit_max[:n], self.falloff_min[:n],
-                         self.clamp_min[:n], self.kind[:n], self.left[:n], self.right[:n], self.rep[:, :n],
+                         self.clamp_min[:n], self.kind[:n], self.left[:n], self.right[:n],
                          np.array(roots, np.int64), np.array(root_time, np.int32),
                          self.phase_lo[:n])
 
 
-def _build_morton(b: _Builder, nodes: np.ndarray, c2: float, gen) -> int:
+def _build_morton(b: _Builder, nodes: np.ndarray, c2: float) -> int:
     """Pair neighbours of the Morton order level by level; returns the root."""
     while len(nodes) > 1:
         pairs = len(nodes) // 2
-        parents = b.merge(nodes[0:2 * pairs:2], nodes[1:2 * pairs:2], gen)
+        parents = b.merge(nodes[0:2 * pairs:2], nodes[1:2 * pairs:2])
         nodes = np.concatenate([parents, nodes[2 * pairs:]])
     return int(nodes[0])
 
 
-def _build_agglomerative(b: _Builder, nodes: np.ndarray, c2: float, gen) -> int:
+def _build_agglomerative(b: _Builder, nodes: np.ndarray, c2: float) -> int:
     """Parallel locally-ordered clustering; returns the root."""
     while len(nodes) > 1:
         n = len(nodes)
@@ -231,7 +222,7 @@ def _build_agglomerative(b: _Builder, nodes: np.ndarray, c2: float, gen) -> int:
             first, second = np.minimum(first, second), np.maximum(first, second)
         else:
             second = partner[first]
-        parents = b.merge(nodes[first], nodes[second], gen)
+        parents = b.merge(nodes[first], nodes[second])
         keep = np.ones(n, bool)
         keep[second] = False
         nodes = nodes.copy()
@@ -243,14 +234,12 @@ def _build_agglomerative(b: _Builder, nodes: np.ndarray, c2: float, gen) -> int:
 BUILDERS = {"agglomerative": _build_agglomerative, "morton": _build_morton}
 
 
-def build_light_tree(lights: LightPoints, builder: str = "agglomerative",
-                     seed: int = 0, representatives: int = 8) -> LightTree:
+def build_light_tree(lights: LightPoints, builder: str = "agglomerative") -> LightTree:
     """One tree per light kind over every light point with positive luminance
     (the others can never contribute and stay out of every cut), and one
     per kind and time instant over the points that exist at one instant."""
     m = len(lights)
-    b = _Builder(lights, max(1, 2 * m), max(1, representatives))
-    gen = rng(seed + 7)
+    b = _Builder(lights, max(1, 2 * m))
     roots, root_time = [], []
     build = BUILDERS[builder]
     for time in np.unique(np.append(lights.time, -1)):
@@ -262,6 +251,6 @@ def build_light_tree(lights: LightPoints, builder: str = "agglomerative",
             members = members[morton_order(lights.position[members])]
             extent = lights.position[members].max(0) - lights.position[members].min(0)
             c2 = float(extent @ extent) if kind == ORIENTED else 0.0
-            roots.append(build(b, members, c2, gen))
+            roots.append(build(b, members, c2))
             root_time.append(int(time))
     return b.finish(roots, root_time)

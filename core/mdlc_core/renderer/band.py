@@ -16,9 +16,8 @@ import numpy as np
 from ..cuts.exact import shade_exact
 from ..cuts.refine import CutResult, shade_cuts, shade_lightcuts
 from ..gather.compensation import compensation_points
-from ..gather.eye import (lens_samples, pixel_sample_positions, representative_shift,
-                          sample_strata, time_samples,
-                          trace_eye_samples)
+from ..gather.eye import (lens_samples, light_seeds, pixel_sample_positions, sample_strata,
+                          time_samples, trace_eye_samples)
 from ..gather.points import ShadingPoints, shading_points
 from ..gather.tree import build_gather_trees
 from ..lights.visible import emitted_radiance
@@ -227,19 +226,20 @@ def shade_band(p: PreparedScene, px: np.ndarray, py: np.ndarray, spp: int | None
     segments = [] if p.media is not None else None
     s = trace_eye_samples(p.camera, p.geometry, p.materials, p.tracer,
                           x, y, slot, weight, lens, when, seed, segments)
-    # Each sample of a pixel uses another representative set, shifted per pixel.
+    # Each sample of a pixel has its own light seed (the pixel's cut starts
+    # from its first sample's), hashed from the pixel and the pass's seed.
     sample = np.arange(len(x)) % spp
-    rep_set = sample + representative_shift(px, py)[slot]
+    light_seed = sample + light_seeds(px, py, seed)[slot]
     n = len(px)
     media_emitted = np.zeros((len(x), 3))
     key = (py.astype(np.int64) * p.scene.camera.width + px)[slot] * spp + sample + seed
     if p.media is not None:  # attenuates s.throughput by the media
         volume, vol_sample, media_emitted = volume_points(
             p.media, s, segments, max(1, p.settings.volume_samples), key,
-            sample_strata(px, py, spp, seed), spp, rep_set)
+            sample_strata(px, py, spp, seed), spp, light_seed)
     t1 = time.perf_counter()
     lit = s.hit & ~s.holdout & (s.weight > 0) & (s.throughput.max(axis=1) > 0)
-    points = shading_points(s, lit, rep_set[lit])
+    points = shading_points(s, lit, light_seed[lit])
     gather_slot, gather_weight = slot[lit], s.weight[lit]
     more = False
     if p.compensation_radius > 0:

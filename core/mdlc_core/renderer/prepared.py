@@ -45,7 +45,7 @@ def light_inputs(settings: RenderSettings) -> tuple:
     # (compensation adds gather points, not light points)
     return (settings.lights, replace(settings.indirect, compensation=False), settings.method,
             settings.exact_below,
-            settings.tree_builder, settings.cut.representatives)
+            settings.tree_builder)
 
 
 class PreparedScene:
@@ -175,8 +175,7 @@ class PreparedScene:
         # A few hundred light points are cheaper summed exactly than cut: a
         # cut node costs about ten times an exact pair in bookkeeping.
         if settings.method != "EXACT" and len(self.lights) > settings.exact_below:
-            self.tree = build_light_tree(self.lights, settings.tree_builder, sampling.seed,
-                                         settings.cut.representatives)
+            self.tree = build_light_tree(self.lights, settings.tree_builder)
             self.light_nodes = arrays.light_nodes(self.tree)
         self.stats.seconds.update(lights=t1 - t0, light_tree=time.perf_counter() - t1)
 

@@ -28,12 +28,12 @@ from .tracing import MediaTracer
 
 
 def volume_points(media: MediaTracer, s: EyeSamples, segments: list, per_ray: int,
-                  key: np.ndarray, stratum: np.ndarray, spp: int, rep_set: np.ndarray):
+                  key: np.ndarray, stratum: np.ndarray, spp: int, light_seed: np.ndarray):
     """The volume gather points of eye samples s along their `segments`
     (trace_eye_samples), per_ray distance samples per segment; key (N,)
     the samples' hash keys (eye.hashed_uniforms), stratum (N,) each
     sample's stratum among its pixel's spp samples (eye.sample_strata),
-    rep_set (N,) their representative sets. Multiplies s.throughput by the segments'
+    light_seed (N,) their light representatives' seeds. Multiplies s.throughput by the segments'
     transmittance in place. Returns (ShadingPoints, sample (P,) the eye
     sample of each point, emitted (N, 3) the media's emission the samples
     see, already weighted by their throughput, not by S_j)."""
@@ -63,7 +63,7 @@ def volume_points(media: MediaTracer, s: EyeSamples, segments: list, per_ray: in
         parts.append((sample, ShadingPoints(
             position=o[r] + dist[r, k, None] * d[r], normal=axis, geometric_normal=np.zeros_like(axis),
             wo=-d[r], alpha=np.ones(len(r)), coefficient=strength[:, None, :],
-            rep_set=rep_set[sample], time=s.time[sample], chain=chain,
+            light_seed=light_seed[sample], time=s.time[sample], chain=chain,
             volume=np.ones(len(r), bool), phase_g=np.abs(g))))
     s.throughput *= along
     if not parts:
