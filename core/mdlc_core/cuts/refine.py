@@ -14,7 +14,7 @@ flight and its largest bound is under the threshold (or the cut is full),
 so the stopping rule is the paper's.
 
 A pair is a record: gather node, light node, the seed of its light
-representative, and u, the lobe terms (M G V per unit strength and
+representative and that light point, and u, the lobe terms (M G V per unit strength and
 intensity) of its representative pair, which the child that keeps both
 representatives carries on (it reuses the record); the other child is
 evaluated, with one shadow ray when its unoccluded term is not zero. Pairs
@@ -75,7 +75,7 @@ CutState = namedtuple("CutState", [
     # per window slot
     "group", "pending", "heap_len", "free_len", "fresh",
     # per slot region (slot x cap)
-    "heap_bound", "heap_rec", "rec_gather", "rec_light", "rec_seed", "rec_u", "rec_flags", "free",
+    "heap_bound", "heap_rec", "rec_gather", "rec_light", "rec_seed", "rec_rep", "rec_u", "rec_flags", "free",
     # per record with media (else one row of ones): the shadow ray's transmittance
     "rec_tr",
     # the step's shadow rays
@@ -120,7 +120,7 @@ def new_state(groups: int, window: int, cap: int, lobes: int, roots: int,
         np.zeros(window, np.int64), np.zeros(window, np.int64),
         np.zeros(window * cap), np.zeros(window * cap, np.int32),
         np.zeros(window * cap, np.int64), np.zeros(window * cap, np.int64),
-        np.zeros(window * cap, np.int64),
+        np.zeros(window * cap, np.int64), np.zeros(window * cap, np.int64),
         np.zeros((window * cap, lobes)), np.zeros(window * cap, np.int8),
         np.zeros(window * cap, np.int32), np.ones((window * cap if media else 1, 3)),
         np.zeros((rays, 3), np.float32), np.zeros((rays, 3), np.float32),
@@ -198,16 +198,15 @@ def _add_contribution(st, cfg, gp, lp, g, gt, a, lt, b, rec, sign):
             s += gt.strength[a, lobe, c] * u[lobe]
         st.total[g, c] += sign * s * lt.node[b, N_INTENSITY + c] * tr[c]
     if cfg.groups > 0 or cfg.passes:
-        _add_split(st, cfg, gp, lp, g, gt, a, lt, b, st.rec_seed[rec], u, tr, sign)
+        _add_split(st, cfg, gp, lp, g, gt, a, lt, b, st.rec_rep[rec], u, tr, sign)
 
 
 @jit
-def _add_split(st, cfg, gp, lp, g, gt, a, lt, b, seed, u, tr, sign):
+def _add_split(st, cfg, gp, lp, g, gt, a, lt, b, light, u, tr, sign):
     """The pair's contribution to the light group of its light
     representative and, lobe by lobe, to the light passes of its
     representatives (passes.py). Called, not inlined: only renders that
     split their light take it."""
-    light = _descend(lt, b, seed)
     k = lp.group[light] if cfg.groups > 0 else -1
     chain = gp.chain[_gather_rep(gt, cfg, g, a, light)] if cfg.passes else NO_CHAIN
     for c in range(3):
@@ -238,12 +237,6 @@ def light_representatives(lt, nodes, seeds, out):
 
 
 @inline
-def _light_rep(lt, st, rec, b):
-    """The light representative of light node b in record rec's pairs."""
-    return _descend(lt, b, st.rec_seed[rec])
-
-
-@inline
 def _other_seed(seed, node):
     """The light seed of the new child `node` of a gather split: the two
     children then weigh the light node with independent representatives,
@@ -263,7 +256,8 @@ def _gather_rep(gt, cfg, g, a, light):
 def _evaluate(gp, gt, lp, lt, cfg, st, s, g, a, b, rec, nray):
     """Fill record rec with the pair (a, b)'s unoccluded terms; queue its
     shadow ray when they are not zero. Returns the new ray count."""
-    light = _light_rep(lt, st, rec, b)
+    light = _descend(lt, b, st.rec_seed[rec])
+    st.rec_rep[rec] = light
     j = _gather_rep(gt, cfg, g, a, light)
     u = st.rec_u[rec]
     st.rec_gather[rec] = a
@@ -380,7 +374,7 @@ def _split(gp, gt, lp, lt, cfg, st, s, g, cap, nray):
     rec = st.heap_rec[s * cap]  # the top: it stays there until _place replaces or pops it
     a, b = st.rec_gather[rec], st.rec_light[rec]
     on_gather = gt.left[a] >= 0 and (lt.child[b, 0] < 0 or gather_is_wider(gt, a, lt, b))
-    light = _light_rep(lt, st, rec, b)
+    light = st.rec_rep[rec]
     _add_contribution(st, cfg, gp, lp, g, gt, a, lt, b, rec, -1.0)
     if on_gather:
         first, second = gt.left[a], gt.right[a]
