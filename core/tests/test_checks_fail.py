@@ -34,7 +34,7 @@ def test_a_cut_dropping_10_percent_of_a_child_fails(method, monkeypatch):
 
     def lossy(tree):
         out = nodes(tree)
-        odd = (out.child[:, 0] < 0) & (out.light % 2 == 1)
+        odd = (out.child[:, 0] < 0) & (out.rep[:, 0] % 2 == 1)  # a leaf's rep is its light
         out.node[odd, arrays.N_INTENSITY:arrays.N_INTENSITY + 3] *= 0.9
         return out
 

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 import mdlc_core as m
-from mdlc_core.cuts.arrays import gather_nodes, gather_points, light_arrays, light_nodes
+from mdlc_core.cuts.arrays import (WALK_LEVELS, gather_nodes, gather_points, light_arrays,
+                                   light_nodes)
 from mdlc_core.cuts.bounds import pair_bounds
 from mdlc_core.cuts.exact import shade_exact
 from mdlc_core.cuts.pair_terms import pair_terms
@@ -116,11 +117,13 @@ def test_tree_partitions_the_lights(builder):
             assert (np.arccos(np.clip(cos, -1, 1)) <= tree.half[node] + 1e-9).all()
 
 
-def test_light_representatives_follow_luminance_and_stay_with_their_child():
-    """A node's representative under a seed (cuts/refine.py's walk) is one
-    of its lights, drawn in proportion to luminance over seeds, and the
-    child that holds it has the same representative under the same seed
-    (so a split reuses the pair's record)."""
+def test_light_representatives_follow_luminance():
+    """A node's representative under a seed (cuts/refine.py: a seeded walk
+    of WALK_LEVELS levels, then one of the representatives stored for the
+    node reached) is one of its lights; over seeds the walk reaches each
+    node in proportion to its luminance, each stored set takes the first
+    child in proportion to its luminance, and two seeds agree as often as
+    chance."""
     lights = mixed_lights()
     tree = build_light_tree(lights, "agglomerative")
     lt = light_nodes(tree)
@@ -128,29 +131,44 @@ def test_light_representatives_follow_luminance_and_stay_with_their_child():
     seeds = np.arange(20000, dtype=np.int64) * 7 + 3
     out = np.zeros(len(seeds), np.int64)
     inner = np.nonzero(tree.left >= 0)[0]
-    nodes = inner[np.argsort(-np.array([len(sets[n]) for n in inner]))[[0, 5, 40]]]
-    for node in nodes:
+    order = inner[np.argsort(-np.array([len(sets[n]) for n in inner]))]
+    for node in order[[0, 5, 40]]:
         leaves = np.array(sets[node])
         light_representatives(lt, np.full(len(seeds), lt.new_id[node]), seeds, out)
         assert set(out) <= set(leaves)
-        share = tree.lum[leaves] / tree.lum[leaves].sum()
-        seen = np.bincount(out, minlength=len(lights))[leaves] / len(seeds)
-        # binomial: within 4.5 standard deviations for every light
-        sigma = np.sqrt(share * (1 - share) / len(seeds))
-        assert (np.abs(seen - share) <= 4.5 * sigma + 1e-12).all()
-        # the child whose subtree holds the representative keeps it
-        left, right = lt.child[lt.new_id[node]]
-        child = np.where(lt.new_id[out] < right, left, right)
-        again = np.zeros_like(out)
-        light_representatives(lt, child, seeds, again)
-        assert (again == out).all()
+        # The walk's ends (nodes WALK_LEVELS below, or leaves above that)
+        # are reached in proportion to luminance: binomial, 4.5 sigma.
+        ends = [lt.new_id[node]]
+        for _ in range(WALK_LEVELS):
+            ends = [c for e in ends for c in (lt.child[e] if lt.child[e, 0] >= 0 else [e])]
+        old = np.full(len(lt.child), -1)
+        old[lt.new_id[lt.new_id >= 0]] = np.nonzero(lt.new_id >= 0)[0]
+        for e in ends:
+            under = np.isin(out, sets[old[e]])
+            share = tree.lum[old[e]] / tree.lum[node]
+            sigma = np.sqrt(share * (1 - share) / len(seeds))
+            assert abs(under.mean() - share) <= 4.5 * sigma + 1e-12
+    # Each stored set takes a node's first child with its luminance share.
+    first = lt.child[:, 0]
+    inner_new = np.nonzero(first >= 0)[0]
+    share = lt.left_share[inner_new]
+    start, stop = first[inner_new], lt.child[inner_new, 1]
+    rep_node = lt.new_id[lt.rep[inner_new]]  # (nodes, sets) the leaf nodes of the representatives
+    in_first = (rep_node >= start[:, None]) & (rep_node < stop[:, None])
+    assert (rep_node >= inner_new[:, None]).all()
+    # chi-square over the nodes with both children lit: about 1 per node
+    r = lt.rep.shape[1]
+    both = (share > 0.05) & (share < 0.95)
+    chi2 = ((in_first.sum(1) - r * share) ** 2 / (r * share * (1 - share)))[both]
+    assert both.sum() > 100
+    assert chi2.mean() < 1 + 5 * np.sqrt(2 / both.sum())
     # Different seeds draw independently: two seeds apart agree as often as chance.
-    node = lt.new_id[nodes[0]]
+    node = lt.new_id[order[0]]
     a, b = np.zeros_like(out), np.zeros_like(out)
     light_representatives(lt, np.full(len(seeds), node), seeds, a)
     light_representatives(lt, np.full(len(seeds), node), seeds + 1, b)
-    share = tree.lum[np.array(sets[nodes[0]])] / tree.lum[np.array(sets[nodes[0]])].sum()
-    assert abs((a == b).mean() - (share ** 2).sum()) < 0.02
+    lum = tree.lum[np.array(sets[order[0]])] / tree.lum[order[0]]
+    assert abs((a == b).mean() - (lum ** 2).sum()) < 0.02
 
 
 def gather_leaf_sets(gather, node):

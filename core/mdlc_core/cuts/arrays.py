@@ -17,7 +17,7 @@ from ..gather.tree import GatherTree
 from ..lights.tree import LightTree
 from ..lights.points import VPL_SOURCE, LightPoints
 from ..bsdf.microfacet import max_k
-from ..sampling import frames
+from ..sampling import frames, hash_uniform
 from ..scene import LUMINANCE
 from ..jit import jit
 from ..trace.tracer import surface_steps
@@ -33,8 +33,12 @@ LightArrays = namedtuple("LightArrays", ["point", "spot_to_local", "intensity", 
 N_CENTRE, N_HALF, N_INTENSITY, N_FALLOFF, N_CLAMP, N_CONE_COS = 0, 3, 6, 9, 10, 11
 N_EMIT, N_DIAGONAL, N_KIND, N_PHASE_LO, N_CONE_SIN = 12, 13, 14, 15, 16
 N_COLUMNS = 17
-LightNodes = namedtuple("LightNodes", ["node", "cone_frame", "child", "left_share", "light",
+LightNodes = namedtuple("LightNodes", ["node", "cone_frame", "child", "left_share", "rep",
                                        "new_id"])
+# A cut draws a light node's representative (cuts/refine.py) by a walk of
+# WALK_LEVELS levels seeded per pixel, then takes one of the REP_SETS
+# representatives stored for the node it reached.
+WALK_LEVELS, REP_SETS = 4, 8
 GatherPoints = namedtuple("GatherPoints", [
     "position", "normal", "geometric_normal", "wo", "alpha", "time", "steps", "terminator",
     "cutoff", "chain", "volume", "phase_g", "bounce_limit"])
@@ -105,9 +109,11 @@ def light_nodes(tree: LightTree) -> LightNodes:
     kind, the smallest phase |g| of OMNI nodes), cone_frame (N, 3, 3) of
     the emission cones, child (N, 2) (-1: a leaf; the first child is the
     next node, its subtree ends where the second's starts), left_share (N,)
-    the first child's share of the node's luminance (the probability that
-    the node's representative lies under it), light (N,) a leaf's light
-    point (index as in LightPoints; -1 for inner nodes), new_id (len(tree),)
+    the first child's share of the node's luminance, rep (N, REP_SETS)
+    int32 light points (indices as in LightPoints) under the node, each set
+    drawn in proportion to luminance (the first child's with probability
+    left_share, by hash_uniform(set, 2, node, 0)); a leaf's are its light
+    point. new_id (len(tree),)
     the new number of each node of the tree (-1 for nodes under no root:
     lights of zero power, left out; light point i is tree node i)."""
     order = np.zeros(len(tree), np.int64)
@@ -136,8 +142,25 @@ def light_nodes(tree: LightTree) -> LightNodes:
     lum = tree.lum[order]
     share = np.where(inner, tree.lum[np.maximum(left, 0)] / np.where(lum > 0, lum, 1.0), 0.0)
     light = np.where(inner, -1, order)  # leaves are the tree's first nodes, one per light point
-    return LightNodes(node, _f(frames(tree.axis[order])), _i(child), _f(share), _i(light),
-                      new_id)
+    child, share = _i(child), _f(share)
+    rep = np.zeros((n, REP_SETS), np.int32)
+    _representatives(child, share, light, rep)
+    return LightNodes(node, _f(frames(tree.axis[order])), child, share, rep, new_id)
+
+
+@jit
+def _representatives(child, share, light, rep):
+    """rep (N, R): a leaf's light point; an inner node's set r, that of its
+    first child when hash_uniform(r, 2, node, 0) < its share, else the
+    second's (children come after their parent, so a backward pass)."""
+    for b in range(len(child) - 1, -1, -1):
+        for r in range(rep.shape[1]):
+            if child[b, 0] < 0:
+                rep[b, r] = light[b]
+            elif hash_uniform(r, 2, b, 0) < share[b]:
+                rep[b, r] = rep[child[b, 0], r]
+            else:
+                rep[b, r] = rep[child[b, 1], r]
 
 
 def gather_points(points: ShadingPoints) -> GatherPoints:

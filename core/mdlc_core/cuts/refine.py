@@ -21,9 +21,13 @@ evaluated, with one shadow ray when its unoccluded term is not zero. Pairs
 of two leaves are exact and leave the heap.
 
 Light representatives (Stochastic Lightcuts, Yuksel 2019): a node's
-representative under a seed is the leaf a walk down its subtree reaches,
-taking each child with its share of luminance by a hash of (seed, node);
-the child that holds it reaches the same leaf, so it keeps the record. A
+representative under a seed is drawn in proportion to luminance by a
+walk of arrays.WALK_LEVELS levels down its subtree, each child taken with
+its luminance share by a hash of (seed, node), and then one of the 8
+representatives stored for the node it reached (a walk to the leaf, one
+dependent load per level, made the sun room 45% slower). A split keeps
+the record in the child that holds the representative: that light is a
+draw in proportion to luminance within the child too. A
 group's pairs start from its seed (one per pixel, or per gather point for
 Lightcuts); the other child of a gather split takes another seed, so that
 one light node's pairs with a pixel's gather nodes weigh it by different
@@ -52,7 +56,7 @@ from ..sampling import hash_uniform
 from ..scene import LUMINANCE
 from ..settings import CutSettings
 from ..trace.tracer import Tracer
-from .arrays import N_INTENSITY, LightArrays, LightNodes, gather_nodes, gather_points
+from .arrays import N_INTENSITY, WALK_LEVELS, LightArrays, LightNodes, gather_nodes, gather_points
 from .bounds import gather_is_wider, pair_bound
 from .pair_terms import pair_counts, pair_term, shadow_ray
 
@@ -221,11 +225,15 @@ def _add_split(st, cfg, gp, lp, g, gt, a, lt, b, light, u, tr, sign):
 
 @inline
 def _descend(lt, b, seed):
-    """The light point representing light node b under `seed`: a walk down
-    b's subtree, to each node's first child with its luminance share."""
-    while lt.child[b, 0] >= 0:
+    """The light point representing light node b under `seed`: a walk of
+    WALK_LEVELS levels down b's subtree (each child by its luminance share,
+    by a hash of (seed, node)), then one of the stored representatives of
+    the node reached, picked by the same hash."""
+    for _ in range(WALK_LEVELS):
+        if lt.child[b, 0] < 0:
+            break
         b = lt.child[b, 0] if hash_uniform(seed, 0, b, 0) < lt.left_share[b] else lt.child[b, 1]
-    return lt.light[b]
+    return lt.rep[b, int(hash_uniform(seed, 4, b, 0) * lt.rep.shape[1])]
 
 
 @jit
