@@ -176,20 +176,18 @@ CORNELL = {"usd": (harness.open_cornell_usd, 4096), "obj": (harness.open_cornell
 @pytest.mark.parametrize("name", sorted(CORNELL))
 def test_cornell_box_with_indirect_light(name):
     """The two Cornell boxes with 4 diffuse bounces (Cycles without
-    caustics), at 32x32: see
-    docs/validation.md; away from strong edges (the lamp's outline and the
-    box against black, which need >= 1024 pixel samples in either engine).
-
-    At error ratio 0.005, so that the cut adds little to the VPLs' own
-    error, which is what this compares: measured 2.25% (OBJ) and 2.92%
-    (USD) away from edges, Cycles seed-to-seed 1.78% and 1.54% (printed
-    below; -s shows it). At the add-on's default 0.02 the cut adds an
-    error of its own (issue 15)."""
+    caustics) at the add-on's defaults, 32x32: see docs/validation.md;
+    away from strong edges (the lamp's outline and the box against black,
+    which need >= 1024 pixel samples in either engine). Issue 15's
+    acceptance: within 3%. Measured 2.43% (OBJ) and 2.77% (USD) away from
+    edges (tools/cornell_cut.py; the exact sum over the same points is
+    1.81% on the OBJ box), Cycles seed-to-seed printed below (-s shows it).
+    Before the cut drew its light representatives per pixel (b844f7f,
+    371d872) the defaults gave 5.04% and 3.83%."""
     load, cycles_spp = CORNELL[name]
     scene = load((32, 32))
-    ours = harness.render_mdlc(scene, eye_samples=64, indirect_paths=40000,
-                               indirect_bounces=4, emission_samples=1024,
-                               error_ratio=0.005, max_cut=50000)["Combined"]
+    settings = dict(harness.addon_defaults(), indirect_bounces=4, method="MDLC")
+    ours = harness.render_mdlc(scene, **settings)["Combined"]
     ref = harness.render_cycles(scene, cycles_spp, seed=0, bounces=4)["Combined"]
     ref2 = harness.render_cycles(scene, cycles_spp, seed=1, bounces=4)["Combined"]
     assert np.isfinite(ours).all()
@@ -198,7 +196,7 @@ def test_cornell_box_with_indirect_light(name):
     everywhere = harness.relative_error(ours, ref)
     print(f"\ncornell {name}: MDLC vs Cycles {100 * err:.2f}% away from edges "
           f"({100 * everywhere:.2f}% everywhere), Cycles seed-to-seed {100 * floor:.2f}%")
-    assert err < 0.05
+    assert err < 0.03
 
 
 @pytest.mark.skipif(not os.path.isdir(SHARED), reason="../shared/scenes not present")
