@@ -6,11 +6,13 @@ holds the summed RGB intensity of its lights, a bounding box of their
 positions (DIRECTIONAL: of their unit directions), a cone bounding their
 emission normals (ORIENTED; half-angle pi elsewhere), the largest emission
 factor any of its lights reaches along its normal (ORIENTED spread), the
-smallest falloff offset. Representatives are not stored: a cut draws a
-node's representative light in proportion to luminance as it needs one,
-by a hashed walk down the node's subtree (cuts/refine.py, Stochastic
-Lightcuts, Yuksel 2019), so that every pixel has its own and their errors
-are noise rather than an offset that all pixels share.
+smallest falloff offset. Representatives are not part of the tree: a cut
+draws a node's representative light in proportion to luminance as it
+needs one, by a hashed walk of a few levels down the node's subtree and
+one of the representatives cuts/arrays.light_nodes stores for the node
+reached (cuts/refine.py, Stochastic Lightcuts, Yuksel 2019), so that
+every pixel has its own and their errors are noise rather than an offset
+that all pixels share.
 
 Two builders, measured in tools/bench_lightcuts.py:
 - "agglomerative": parallel locally-ordered clustering (Walter et al. 2008,
