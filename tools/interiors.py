@@ -10,7 +10,10 @@ bpy.ops.render.render (export included); relative RMSE (harness.relative_rmse:
 RMS of the difference over the reference's mean); mean relative error over
 pixels above 1% of the mean; blotch share (harness.blotch_share: pixels
 brighter than 2x the reference, itself and its 3x3 mean); energy (total
-RGB over the reference's).
+RGB over the reference's). The acceptance pair (MDLC's defaults, Cycles at
+1024 spp) renders HEADLINE_REPEATS times each and reports the median time
+(the images are the same: fixed seeds); the machine's speed varies by
++-20% between identical renders.
 
 Writes docs/interiors.md and docs/images/interiors_*.png.
 
@@ -62,10 +65,21 @@ def metrics(img, ref):
                 blotches=harness.blotch_share(rgb, ref), energy=harness.energy_ratio(rgb, ref))
 
 
+HEADLINE_REPEATS = 3
+
+
 def timed(fn):
     t0 = time.perf_counter()
     out = fn()
     return out, time.perf_counter() - t0
+
+
+def repeated(fn, repeats):
+    """fn() `repeats` times: (the first result, the median time, all times);
+    fn returns (image, seconds, ...)."""
+    runs = [fn() for _ in range(repeats)]
+    times = [r[1] for r in runs]
+    return runs[0], float(np.median(times)), times
 
 
 def render_mdlc(scene, **changed):
@@ -107,16 +121,21 @@ def measure(name, res, ref_spp, quick):
     scene = build(name, res)
     rows, images = [], {}
     for spp in ((16, 64) if quick else (64, 256, 1024)):
-        img, t = timed(lambda: harness.render_cycles(scene, spp, seed=0,
-                                                     bounces=BOUNCES)["Combined"])
-        rows.append(dict(series="Cycles", label=f"{spp} spp", t=t, **metrics(img, ref)))
+        (img, _), t, times = repeated(
+            lambda: timed(lambda: harness.render_cycles(scene, spp, seed=0,
+                                                        bounces=BOUNCES)["Combined"]),
+            HEADLINE_REPEATS if spp == 1024 else 1)
+        rows.append(dict(series="Cycles", label=f"{spp} spp", t=t, times=times,
+                         **metrics(img, ref)))
         images["cycles"] = (f"Cycles {spp} spp ({t:.0f} s)", img)
     render_mdlc(scene, indirect_paths=1000)  # compile and warm up
     px = res[0] * res[1]
     runs = [("MDLC defaults", "defaults", {}), ("MDLC before", "before", BEFORE)]
     for series, label, changed in runs + mdlc_series(quick, name):
-        img, t, stats = render_mdlc(scene, **changed)
-        rows.append(dict(series=series, label=label, t=t, vpls=stats.vpls,
+        (img, _, stats), t, times = repeated(
+            lambda: render_mdlc(scene, **changed),
+            HEADLINE_REPEATS if label == "defaults" and not quick else 1)
+        rows.append(dict(series=series, label=label, t=t, times=times, vpls=stats.vpls,
                          paths=stats.light_paths,
                          gathers=stats.gather_points / px, cut=stats.cut_pairs / px,
                          memory=stats.peak_memory / 2 ** 20, **metrics(img, ref)))
@@ -191,9 +210,12 @@ def summary(result):
     ours, cycles = rows[("MDLC defaults", "defaults")], rows.get(("Cycles", "1024 spp"))
     if cycles is None:
         return []
+    def runs(r):
+        return ", ".join(f"{t:.1f}" for t in r["times"])
     return [f"MDLC's defaults: relative RMSE {100 * ours['rmse']:.2f}% in {ours['t']:.1f} s, "
             f"Cycles at 1024 spp {100 * cycles['rmse']:.2f}% in {cycles['t']:.1f} s "
-            f"({ours['t'] / cycles['t']:.2f}x its time); blotches "
+            f"({ours['t'] / cycles['t']:.2f}x its time; median times of {len(ours['times'])} "
+            f"and {len(cycles['times'])} renders: {runs(ours)} s and {runs(cycles)} s); blotches "
             f"{100 * ours['blotches']:.3f}% of pixels, energy {ours['energy']:.4f}.", ""]
 
 
@@ -235,7 +257,9 @@ def main(argv=None):
              "(seed 7, cached). Relative RMSE: RMS of the difference over the reference's "
              "mean; blotches: share of pixels brighter than 2x the reference (the pixel and "
              "its 3x3 mean); energy: total RGB over the reference's; time: wall seconds of "
-             "the render, export included, all renders in this run. VPLs, gather points "
+             "the render, export included, all renders in this run (MDLC's defaults and "
+             f"Cycles at 1024 spp: the median of {HEADLINE_REPEATS} renders, as identical "
+             "renders vary by +-20% on this machine). VPLs, gather points "
              "and cut pairs per pixel and light paths traced from the render's "
              "statistics; process peak MiB: the process's peak resident memory so far (it never falls, so the rows after the 1,000,000-path render repeat its peak).", "",
              "What removes the blotches and keeps the light (README, Settings):", "",
