@@ -12,8 +12,8 @@ pixels above 1% of the mean; blotch share (harness.blotch_share: pixels
 brighter than 2x the reference, itself and its 3x3 mean); energy (total
 RGB over the reference's). The acceptance pair (MDLC's defaults, Cycles at
 1024 spp) renders HEADLINE_REPEATS times each and reports the median time
-(the images are the same: fixed seeds); the machine's speed varies by
-+-20% between identical renders.
+(the images are the same: fixed seeds): identical MDLC renders took
+10.3-14.2 s in one run of the sun room at c0abd64.
 
 Writes docs/interiors.md and docs/images/interiors_*.png.
 
@@ -65,7 +65,7 @@ def metrics(img, ref):
                 blotches=harness.blotch_share(rgb, ref), energy=harness.energy_ratio(rgb, ref))
 
 
-HEADLINE_REPEATS = 3
+HEADLINE_REPEATS, HEADLINE_SPP = 3, 1024  # the acceptance pair's renders; Cycles' samples
 
 
 def timed(fn):
@@ -120,11 +120,11 @@ def measure(name, res, ref_spp, quick):
     ref = reference(name, res, ref_spp)
     scene = build(name, res)
     rows, images = [], {}
-    for spp in ((16, 64) if quick else (64, 256, 1024)):
+    for spp in ((16, 64) if quick else (64, 256, HEADLINE_SPP)):
         (img, _), t, times = repeated(
             lambda: timed(lambda: harness.render_cycles(scene, spp, seed=0,
                                                         bounces=BOUNCES)["Combined"]),
-            HEADLINE_REPEATS if spp == 1024 else 1)
+            HEADLINE_REPEATS if spp == HEADLINE_SPP else 1)
         rows.append(dict(series="Cycles", label=f"{spp} spp", t=t, times=times,
                          **metrics(img, ref)))
         images["cycles"] = (f"Cycles {spp} spp ({t:.0f} s)", img)
@@ -207,13 +207,13 @@ def chart(result, path):
 def summary(result):
     """The acceptance figures: MDLC's defaults against Cycles at 1024 spp."""
     rows = {(r["series"], r["label"]): r for r in result["rows"]}
-    ours, cycles = rows[("MDLC defaults", "defaults")], rows.get(("Cycles", "1024 spp"))
+    ours, cycles = rows[("MDLC defaults", "defaults")], rows.get(("Cycles", f"{HEADLINE_SPP} spp"))
     if cycles is None:
         return []
     def runs(r):
         return ", ".join(f"{t:.1f}" for t in r["times"])
     return [f"MDLC's defaults: relative RMSE {100 * ours['rmse']:.2f}% in {ours['t']:.1f} s, "
-            f"Cycles at 1024 spp {100 * cycles['rmse']:.2f}% in {cycles['t']:.1f} s "
+            f"Cycles at {HEADLINE_SPP} spp {100 * cycles['rmse']:.2f}% in {cycles['t']:.1f} s "
             f"({ours['t'] / cycles['t']:.2f}x its time; median times of {len(ours['times'])} "
             f"and {len(cycles['times'])} renders: {runs(ours)} s and {runs(cycles)} s); blotches "
             f"{100 * ours['blotches']:.3f}% of pixels, energy {ours['energy']:.4f}.", ""]
@@ -258,8 +258,8 @@ def main(argv=None):
              "mean; blotches: share of pixels brighter than 2x the reference (the pixel and "
              "its 3x3 mean); energy: total RGB over the reference's; time: wall seconds of "
              "the render, export included, all renders in this run (MDLC's defaults and "
-             f"Cycles at 1024 spp: the median of {HEADLINE_REPEATS} renders, as identical "
-             "renders vary by +-20% on this machine). VPLs, gather points "
+             f"Cycles at {HEADLINE_SPP} spp: the median of {HEADLINE_REPEATS} renders, all "
+             "of them given below). VPLs, gather points "
              "and cut pairs per pixel and light paths traced from the render's "
              "statistics; process peak MiB: the process's peak resident memory so far (it never falls, so the rows after the 1,000,000-path render repeat its peak).", "",
              "What removes the blotches and keeps the light (README, Settings):", "",

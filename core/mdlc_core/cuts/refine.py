@@ -14,8 +14,8 @@ flight and its largest bound is under the threshold (or the cut is full),
 so the stopping rule is the paper's.
 
 A pair is a record: gather node, light node, the seed of its light
-representative and that light point, and u, the lobe terms (M G V per unit strength and
-intensity) of its representative pair, which the child that keeps both
+representative and that light point, and u, the lobe terms (M G V per
+unit strength and intensity) of its representative pair, which the child that keeps both
 representatives carries on (it reuses the record); the other child is
 evaluated, with one shadow ray when its unoccluded term is not zero. Pairs
 of two leaves are exact and leave the heap.
@@ -23,8 +23,8 @@ of two leaves are exact and leave the heap.
 Light representatives (Stochastic Lightcuts, Yuksel 2019): a node's
 representative under a seed is drawn in proportion to luminance by a
 walk of arrays.WALK_LEVELS levels down its subtree, each child taken with
-its luminance share by a hash of (seed, node), and then one of the 8
-representatives stored for the node it reached (a walk to the leaf, one
+its luminance share by a hash of (seed, node), and then one of the
+arrays.REP_SETS representatives stored for the node it reached (a walk to the leaf, one
 dependent load per level, made the sun room 45% slower). A split keeps
 the record in the child that holds the representative: that light is a
 draw in proportion to luminance within the child too. A
