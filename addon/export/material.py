@@ -1,20 +1,16 @@
-"""Blender materials -> mdlc_core.Material (Lambert base, GGX specular
-layer, emission), with image textures.
-
-Read from the node tree: Principled BSDF 'Base Color' or Diffuse BSDF
-'Color', a constant or an Image Texture feeding it; Principled 'Metallic',
-'Roughness', 'IOR', 'Specular IOR Level' and 'Specular Tint' as constants
-(F0 = ((IOR - 1) / (IOR + 1))^2 x 2 x level, as Cycles scales it); emission
-from an Emission shader or Principled 'Emission Color' x 'Emission Strength'
-(radiance, as in Cycles). Anything else falls back to the viewport colour
-with a warning. Missing images render magenta, as in Cycles.
+"""Blender materials -> mdlc_core.Material: the surface's node graph
+compiled into a shader program (shader_graph.py), plus the per-material
+summary the core decides mirrors and glass by; image textures; the
+volume output (volume.py). A material without nodes renders its viewport
+colour. Missing images render magenta, as in Cycles.
 """
 import numpy as np
-from mdlc_core.bsdf.materials import SHARP_ROUGHNESS
+from mdlc_core.bsdf.materials import DEFAULT_SPECULAR, SHARP_ROUGHNESS
 from mdlc_core.bsdf.textures import srgb_to_linear
 from mdlc_core.scene import Material, Texture
 
 from .report import Report
+from .shader_graph import GraphCompiler
 from .volume import export_medium
 
 MISSING_TEXTURE = np.array([1.0, 0.0, 1.0], np.float32)
@@ -147,64 +143,56 @@ class MaterialExporter:
         shader = _linked_node(surface) if surface is not None else None
         if shader is None:
             return Material(mat.name, np.zeros(3, np.float32))  # no surface: black, as Cycles
-        if shader.type == "EMISSION":
-            return Material(mat.name, np.zeros(3, np.float32),
-                            emission=self._emission(mat, shader, "Color", "Strength"))
-        if shader.type not in _SHADERS:
-            self.report.warn(f"Material '{mat.name}': the {shader.bl_label} shader is not "
-                             "supported yet; rendered as diffuse with its viewport colour")
-            return fallback
-        extra = {}
+        compiler = GraphCompiler(mat.name, self.report.warn, lambda node: self._texture(mat, node))
+        program = compiler.compile_surface(surface, mat.node_tree)
+        output = _output(mat.node_tree)
+        displacement = output.inputs.get("Displacement") if output is not None else None
+        if displacement is not None and displacement.is_linked:
+            self.report.warn(f"Material '{mat.name}': the Displacement output is not rendered yet")
+        if program.transparent:
+            self.report.warn(f"Material '{mat.name}': transparent surfaces are seen through by "
+                             "eye rays; shadows and light paths treat them as opaque")
+        return Material(mat.name, program=program, **self._summary(mat, shader))
+
+    def _summary(self, mat, shader) -> dict:
+        """The Material fields that decide per material how eye rays treat
+        it (mirror, glass) and whether it has a glossy lobe, from the
+        shader at the output when its sockets are constants."""
+        def const(name, default):
+            s = shader.inputs.get(name)
+            if s is None or s.is_linked:
+                return None
+            return float(s.default_value)
+
         if shader.type == "BSDF_PRINCIPLED":
-            extra = self._principled(mat, shader)
-            extra["emission"] = self._emission(mat, shader, "Emission Color",
-                                               "Emission Strength")
-        socket = shader.inputs[_SHADERS[shader.type]]
-        color = np.array(socket.default_value[:3], np.float32)
-        source = _linked_node(socket)
-        if source is None:
-            return Material(mat.name, color, **extra)
-        if source.type == "TEX_IMAGE":
-            return Material(mat.name, np.ones(3, np.float32), self._texture(mat, source), **extra)
-        if source.type == "RGB":
-            return Material(mat.name, np.array(source.outputs[0].default_value[:3], np.float32),
-                            **extra)
-        self.report.warn(f"Material '{mat.name}': a {source.bl_label} node drives "
-                         f"'{socket.name}'; MDLC uses the socket's own colour")
-        return Material(mat.name, color, **extra)
+            metallic, roughness = const("Metallic", 0.0), const("Roughness", 0.5)
+            transmission, ior = const("Transmission Weight", 0.0), const("IOR", 1.5)
+            level = const("Specular IOR Level", 0.5)
+            f0 = 0.04 if level is None or ior is None else min(
+                ((max(ior, 1.0) - 1.0) / (max(ior, 1.0) + 1.0)) ** 2 * 2.0 * max(level, 0.0), 1.0)
+            glossy = f0 > 0 or metallic is None or metallic > 0
+            rough = 0.5 if roughness is None else float(np.clip(roughness, 0, 1))
+            metal = 0.0 if metallic is None else float(np.clip(metallic, 0, 1))
+            trans = 0.0 if transmission is None else float(np.clip(transmission, 0, 1))
+            self._principled_warnings(mat, shader, metal, rough, trans, f0)
+            return dict(metallic=metal, roughness=rough, specular=f0 if glossy else 0.0,
+                        transmission=trans, ior=max(ior or 1.5, 1.0))
+        if shader.type in ("BSDF_GLASS", "BSDF_REFRACTION"):
+            roughness, ior = const("Roughness", 0.0), const("IOR", 1.45)
+            if roughness is not None and roughness < SHARP_ROUGHNESS:
+                return dict(roughness=0.0, transmission=1.0, ior=max(ior or 1.45, 1.0))
+        if shader.type in ("BSDF_GLOSSY", "BSDF_ANISOTROPIC"):
+            roughness = const("Roughness", 0.5)
+            if roughness is not None and roughness < SHARP_ROUGHNESS:
+                return dict(roughness=0.0, metallic=1.0, specular=1.0)
+            return dict(specular=1.0, roughness=roughness if roughness is not None else 0.5)
+        glossy = any(n.type in ("BSDF_PRINCIPLED", "BSDF_GLOSSY", "BSDF_ANISOTROPIC")
+                     for n in mat.node_tree.nodes)
+        return dict(specular=DEFAULT_SPECULAR if glossy else 0.0)
 
-    def _emission(self, mat, node, color_name, strength_name) -> np.ndarray:
-        """Emitted radiance colour x strength (W m^-2 sr^-1), from the sockets'
-        own values (a warning if nodes drive them)."""
-        color, strength = node.inputs[color_name], node.inputs[strength_name]
-        if color.is_linked or strength.is_linked:
-            self.report.warn(f"Material '{mat.name}': nodes driving its emission are not "
-                             "supported yet; using the sockets' own values")
-        value = np.array(color.default_value[:3], np.float64) * float(strength.default_value)
-        if not np.isfinite(value).all() or (value < 0).any():
-            self.report.warn(f"Material '{mat.name}': emission must be finite and "
-                             "non-negative; ignored")
-            return np.zeros(3, np.float32)
-        return value.astype(np.float32)
-
-    def _principled(self, mat, node) -> dict:
-        """The specular layer's constants; warnings for what is not modelled."""
-        def value(name):
-            socket = node.inputs[name]
-            if socket.is_linked:
-                self.report.warn(f"Material '{mat.name}': nodes driving '{name}' are not "
-                                 "supported yet; using the socket's own value")
-            return socket.default_value
-
-        metallic = float(np.clip(value("Metallic"), 0.0, 1.0))
-        roughness = float(np.clip(value("Roughness"), 0.0, 1.0))
-        ior = max(float(value("IOR")), 1.0)
-        level = max(float(value("Specular IOR Level")), 0.0)
-        f0 = min(((ior - 1.0) / (ior + 1.0)) ** 2 * 2.0 * level, 1.0)
-        tint = np.array(value("Specular Tint")[:3], np.float32)
+    def _principled_warnings(self, mat, node, metallic, roughness, transmission, f0):
         trans = node.inputs["Transmission Weight"]
-        transmission = float(np.clip(value("Transmission Weight"), 0.0, 1.0))
-        sharp = roughness < SHARP_ROUGHNESS
+        sharp = roughness < SHARP_ROUGHNESS and not node.inputs["Roughness"].is_linked
         if transmission >= 1.0 and sharp:
             pass  # clear glass: eye rays refract through it
         elif trans.is_linked or transmission > 0.0:
@@ -213,19 +201,18 @@ class MaterialExporter:
                              "transmission is rendered as opaque")
         elif metallic >= 1.0 and sharp:
             pass  # a perfect mirror: eye rays reflect off it
-        elif roughness < 0.1 and (metallic > 0 or f0 > 0):
+        elif (roughness < 0.1 and not node.inputs["Roughness"].is_linked
+              and (metallic > 0 or f0 > 0)):
             self.report.warn(f"Material '{mat.name}': roughness below 0.1 is rendered as 0.1 "
                              "(except perfect mirrors and clear glass: metallic or "
                              f"transmission 1 with roughness under {SHARP_ROUGHNESS})")
-        return dict(metallic=metallic, roughness=roughness, specular=f0, specular_tint=tint,
-                    transmission=transmission, ior=ior)
 
     def _texture(self, mat, node) -> int:
         image = node.image
         key = image.as_pointer() if image is not None else None
         if key in self._images:
             return self._images[key]
-        pixels = image_pixels(image, self.report, f"Material '{mat.name}'")
+        pixels = image_pixels(image, self.report, f"Material '{mat.name}'", alpha=True)
         interpolation = "Closest" if node.interpolation == "Closest" else "Linear"
         name = image.name if image is not None else "(none)"
         self._images[key] = len(self.textures)
@@ -233,10 +220,13 @@ class MaterialExporter:
         return self._images[key]
 
 
-def image_pixels(image, report, owner: str) -> np.ndarray:
-    """(H, W, 3) scene-linear pixels of an image (rows bottom-up), or a 1x1
-    magenta with a warning naming `owner` when it is missing."""
+def image_pixels(image, report, owner: str, alpha: bool = False) -> np.ndarray:
+    """(H, W, 3) scene-linear pixels of an image (rows bottom-up), or with
+    alpha (H, W, 4) RGBA, straight alpha; a 1x1 magenta with a warning
+    naming `owner` when it is missing."""
     missing = MISSING_TEXTURE.reshape(1, 1, 3).copy()
+    if alpha:
+        missing = np.concatenate([missing, np.ones((1, 1, 1), np.float32)], -1)
     if image is None:
         report.warn(f"{owner}: an image texture node has no image (rendered magenta)")
         return missing
@@ -252,11 +242,14 @@ def image_pixels(image, report, owner: str) -> np.ndarray:
     rgb = buf.reshape(h, w, ch)[..., :3]
     if ch == 1:
         rgb = np.repeat(buf.reshape(h, w, 1), 3, axis=2)
+    a = buf.reshape(h, w, ch)[..., 3:4] if ch == 4 else np.ones((h, w, 1), np.float32)
     space = image.colorspace_settings.name
     if not image.is_float and space == "sRGB":
         rgb = srgb_to_linear(rgb)
     elif space not in _LINEAR_SPACES and space != "sRGB":
         report.warn(f"Image '{image.name}': colour space '{space}' is read as linear")
+    if alpha:
+        return np.ascontiguousarray(np.concatenate([rgb, a], -1), np.float32)
     return np.ascontiguousarray(rgb, np.float32)
 
 
@@ -267,3 +260,23 @@ def _load(image) -> bool:
     except Exception:
         return False
     return bool(image.has_data) and image.size[0] > 0
+
+
+def _tree_needs_tangents(tree, seen) -> bool:
+    if tree is None or tree.as_pointer() in seen:
+        return False
+    seen.add(tree.as_pointer())
+    for n in tree.nodes:
+        if n.type == "NORMAL_MAP" and n.space == "TANGENT":
+            return True
+        if n.type == "GROUP" and _tree_needs_tangents(n.node_tree, seen):
+            return True
+    return False
+
+
+def needs_tangents(ob) -> bool:
+    """Whether a material of the object has a tangent-space Normal Map."""
+    seen = set()
+    return any(s.material is not None and s.material.use_nodes
+               and _tree_needs_tangents(s.material.node_tree, seen)
+               for s in getattr(ob, "material_slots", ()))

@@ -42,9 +42,11 @@ def flat_normals(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     return (n / np.where(length > 0, length, 1.0)).astype(np.float32)
 
 
-def export_mesh(me, name: str) -> Mesh | None:
+def export_mesh(me, name: str, tangents: bool = False, report=None) -> Mesh | None:
     """Triangulate through loop_triangles; corner normals and the active
-    render UV map per triangle corner; material_index per triangle.
+    render UV map per triangle corner; material_index per triangle; every
+    UV map and colour attribute as named attributes (Mesh.attributes), and
+    with `tangents` each UV map's MikkTSpace tangents (Normal Map).
 
     Triangles of flat-shaded faces (the `sharp_face` attribute) get their
     own facet normal at every corner, as Cycles shades them: Blender's
@@ -87,5 +89,55 @@ def export_mesh(me, name: str) -> Mesh | None:
     if uv_layer is not None:
         uv = _get(uv_layer.uv, "vector", nl, np.float32, 2)
         uvs = np.take(uv, corner_of_tri, axis=0)
+    attributes = _attributes(me, corner_of_tri, nl, tangents, report, name)
+    texspace = None
+    if not getattr(me, "use_auto_texspace", True):
+        texspace = (np.array(me.texspace_location, np.float64),
+                    np.array(me.texspace_size, np.float64))
     return Mesh(name=name, positions=positions, triangles=triangles,
-                corner_normals=corner_normals, material_slots=slots, uvs=uvs)
+                corner_normals=corner_normals, material_slots=slots, uvs=uvs,
+                attributes=attributes, texspace=texspace)
+
+
+def _attributes(me, corner_of_tri, nl: int, tangents: bool, report, name: str) -> dict:
+    """Per-corner attributes (T, 3, width) float32 by Mesh.attributes' names."""
+    out = {}
+    for layer in me.uv_layers:
+        uv = _get(layer.uv, "vector", nl, np.float32, 2)
+        out[f"uv:{layer.name}"] = np.take(uv, corner_of_tri, axis=0)
+    colors = me.color_attributes
+    corner_vert = None
+    for i, attr in enumerate(colors):
+        n = len(attr.data)
+        values = _get(attr.data, "color", n, np.float32, 4)
+        if attr.domain == "POINT":
+            if corner_vert is None:
+                corner_vert = _get(me.attributes[".corner_vert"].data, "value", nl, np.int32)
+            values = values[corner_vert]
+        elif attr.domain != "CORNER":
+            continue
+        out[f"color:{attr.name}"] = np.take(values, corner_of_tri, axis=0)
+        if i == colors.render_color_index:
+            out["color:"] = out[f"color:{attr.name}"]
+    if tangents:
+        active = next((u for u in me.uv_layers if u.active_render), None)
+        for layer in me.uv_layers:
+            try:
+                me.calc_tangents(uvmap=layer.name)
+            except RuntimeError as e:
+                if report is not None:
+                    report.warn(f"Mesh '{name}': no tangents for UV map '{layer.name}' ({e}); "
+                                "its Normal Map renders the unperturbed normal")
+                break
+            t = _get(me.loops, "tangent", nl, np.float32, 3)
+            sign = _get(me.loops, "bitangent_sign", nl, np.float32)
+            values = np.concatenate([t, sign[:, None]], axis=1)
+            out[f"tangent:{layer.name}"] = np.take(values, corner_of_tri, axis=0)
+            if layer == active:
+                out["tangent:"] = out[f"tangent:{layer.name}"]
+        me.free_tangents()
+    if "uv:" not in out:
+        active = next((u for u in me.uv_layers if u.active_render), None)
+        if active is not None:
+            out["uv:"] = out[f"uv:{active.name}"]
+    return out

@@ -15,7 +15,7 @@ from mdlc_core.volume.media import grid_box, is_closed
 from . import compat, motion
 from .camera import border_region, export_camera, export_depth_of_field, render_size
 from .light import export_light
-from .material import MaterialExporter, image_pixels
+from .material import MaterialExporter, image_pixels, needs_tangents
 from .mesh import export_mesh
 from .report import ExportError, Report
 from .volume import export_medium
@@ -46,17 +46,20 @@ class MeshCache:
         """Index of the object's evaluated mesh in `meshes` (exported on
         first use), or -1 without triangles."""
         owner = ob.original.as_pointer()
+        tangents = needs_tangents(ob)
         if ob.type == "MESH":
-            key = ob.data.as_pointer()
+            key = (ob.data.as_pointer(), tangents)
             if key not in self.index:
-                self.index[key] = self._add(export_mesh(ob.data, ob.data.name), ob.name, owner)
+                self.index[key] = self._add(export_mesh(ob.data, ob.data.name, tangents, report),
+                                            ob.name, owner)
         else:
-            key = ("to_mesh", owner, _data_pointer(ob))
+            key = ("to_mesh", owner, _data_pointer(ob), tangents)
             if key not in self.index:
                 me = ob.to_mesh()
                 try:
-                    self.index[key] = self._add(export_mesh(me, ob.name) if me else None,
-                                                ob.name, owner)
+                    self.index[key] = self._add(
+                        export_mesh(me, ob.name, tangents, report) if me else None,
+                        ob.name, owner)
                 finally:
                     ob.to_mesh_clear()
         self.keys_of.setdefault(owner, set()).add(key)
@@ -96,7 +99,9 @@ class MeshCache:
 
 def _same_mesh(a, b) -> bool:
     """The same triangles, vertices, normals, slots and UVs."""
-    if (a.uvs is None) != (b.uvs is None):
+    if (a.uvs is None) != (b.uvs is None) or a.attributes.keys() != b.attributes.keys():
+        return False
+    if not all(np.array_equal(a.attributes[k], b.attributes[k]) for k in a.attributes):
         return False
     return all(np.array_equal(x, y) for x, y in (
         (a.positions, b.positions), (a.triangles, b.triangles),

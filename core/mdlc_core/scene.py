@@ -27,6 +27,13 @@ class Mesh:
     corner_normals: (T, 3, 3) float32 shading normal at each triangle corner.
     uvs: (T, 3, 2) float32 texture coordinates per corner, or None.
     material_slots: (T,) int32 index into the instance's material table.
+    attributes: named per-corner attributes (T, 3, width) float32 that
+    shader programs read: "uv:NAME" (2), "color:NAME" (RGBA), "attr:NAME"
+    (1 to 4), "tangent:NAME" (the UV map's MikkTSpace tangent, object
+    space xyz and the bitangent sign). "uv:" and "color:" name the active
+    render UV map and colour attribute; `uvs` is "uv:".
+    texspace: (location (3,), size (3,)) of the mesh's texture space, for
+    Generated coordinates; None: its bounding box.
     """
     name: str
     positions: np.ndarray
@@ -34,6 +41,8 @@ class Mesh:
     corner_normals: np.ndarray
     material_slots: np.ndarray
     uvs: np.ndarray | None = None
+    attributes: dict = field(default_factory=dict)
+    texspace: tuple | None = None
 
     @property
     def triangle_count(self) -> int:
@@ -104,6 +113,10 @@ class Material:
     material, -1 for none; surface: False for a material with a volume and
     no surface shader, whose triangles only bound the medium (rays pass
     through them).
+    program: the material's node graph compiled (shading.program.
+    ShaderProgram), which then defines the surface at every point; the
+    fields above summarise it for what is decided per material (mirror,
+    glass, whether any glossy lobe exists). None: the fields alone.
     """
     name: str
     base_color: np.ndarray = field(default_factory=lambda: np.full(3, 0.8, np.float32))
@@ -117,6 +130,7 @@ class Material:
     ior: float = 1.5
     volume: int = -1
     surface: bool = True
+    program: object = None
 
 
 @dataclass

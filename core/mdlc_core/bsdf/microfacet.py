@@ -117,6 +117,11 @@ def _albedo_table():
     return (weight * (1.0 - k)).mean(-1), (weight * k).mean(-1)
 
 
+def albedo_tables():
+    """The (A, B) tables (32 x 32, mu = n . wo by sqrt(alpha), cell centres)."""
+    return _albedo_table()
+
+
 def lobe_albedo(cos_o, alpha):
     """(A, B) (N,) of the lobe at n . wo = cos_o (N,) and roughness alpha
     (N,), bilinear in the table: its directional albedo is F0 A + white B."""

@@ -31,7 +31,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..bsdf.materials import MaterialTable
+from ..shading.table import LIGHT_PATH_RAY, MaterialTable
 from ..sampling import cosine_hemisphere, to_frames
 from ..trace.geometry import Geometry
 from ..trace.shadow import hit_terminators
@@ -66,7 +66,7 @@ def _level(points: ShadingPoints, key: np.ndarray, geometry: Geometry,
     if len(src) == 0:
         return None, src
     sh = surface_hits(geometry, o, d, tri, t, hu, hv)
-    lobes = materials.lobes(sh.material, sh.uv, np.einsum("ij,ij->i", sh.normal, -d))
+    lobes = materials.shade(sh, geometry, LIGHT_PATH_RAY).lobes
     # x's diffuse weight S rho / pi over the cosine pdf cos / pi, times the
     # part of the geometric term the clamp removed.
     carry = diffuse[src] * (np.pi * (1.0 - (t / radius) ** 2))[:, None]

@@ -18,17 +18,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..bsdf.materials import MIRROR, ROUGH, MaterialTable
+from ..bsdf.materials import MIRROR, ROUGH
 from ..camera.model import CameraModel
 from ..camera.pixel_filter import PixelFilter
 from ..passes import GLOSSY, NO_CHAIN, TRANSMISSION
 from ..sampling import rng, sobol_02
+from ..shading.table import MaterialTable
 from ..trace.geometry import Geometry
 from ..trace.shadow import hit_terminators
 from ..trace.surface import surface_hits
 from ..trace.tracer import Tracer, offset_origins
 
 MAX_SPECULAR_BOUNCES = 8  # mirror and glass bounces an eye ray follows
+MAX_TRANSPARENT_BOUNCES = 8  # transparent surfaces an eye ray passes (Cycles' default)
 
 
 @dataclass
@@ -229,6 +231,9 @@ def trace_eye_samples(camera: CameraModel, geometry: Geometry, materials: Materi
     first_normal, first_albedo, covered = f.normal.copy(), f.albedo.copy(), hit.copy()
     chain = _Chain(n, f.gloss)
     throughput = np.ones((n, 3))
+    if materials.has_transparency:
+        o, d, t, hit = _pass_transparent(geometry, materials, tracer, f, o, d, t, hit,
+                                         throughput, time, seed, segments)
     if materials.has_specular:
         o, d, t, hit = _follow_specular(geometry, materials, tracer, f, o, d, t, hit,
                                         throughput, chain, time, seed, segments)
@@ -280,6 +285,7 @@ class _Hits:
         self.white = np.zeros(n)
         self.alpha = np.ones(n)
         self.emission = np.zeros((n, 3))
+        self.transparency = np.zeros((n, 3))
         self.emission_group = np.full(n, -1, np.int32)
         self.material = np.full(n, -1, np.int64)
         self.back = np.zeros(n, bool)
@@ -292,19 +298,71 @@ class _Hits:
         if len(rows) == 0:
             return
         sh = surface_hits(geometry, o, d, tri, t, u, v)
+        shading = materials.shade(sh, geometry)
+        lobes = shading.lobes
         self.position[rows], self.normal[rows], self.gnormal[rows] = (
-            sh.position, sh.normal, sh.geometric_normal)
-        lobes = materials.lobes(sh.material, sh.uv, np.einsum("ij,ij->i", sh.normal, -d))
+            sh.position, shading.normal, sh.geometric_normal)
         self.albedo[rows], self.f0[rows], self.white[rows], self.alpha[rows] = (
             lobes.diffuse, lobes.f0, lobes.white, lobes.alpha)
         self.gloss[rows] = lobes.glossy_color
-        self.base[rows] = materials.albedo(sh.material, sh.uv)
-        self.emission[rows] = materials.emitted(sh.material)
+        self.base[rows] = shading.base
+        self.emission[rows] = shading.emission
+        self.transparency[rows] = shading.transparency
         self.emission_group[rows] = geometry.tri_group[tri]
         self.material[rows] = sh.material
         self.back[rows] = sh.back
         self.terminator[rows], self.cutoff[rows] = hit_terminators(geometry, tri, u, v,
                                                                    sh.geometric_normal)
+
+
+def _pass_transparent(geometry, materials, tracer, f: _Hits, o, d, t, hit, throughput, time,
+                      seed, segments):
+    """Continue rays through transparent surfaces (Transparent BSDF,
+    Principled Alpha), at most MAX_TRANSPARENT_BOUNCES times: a ray at a
+    surface of transparency T (RGB) goes on with probability p = mean(T),
+    its throughput times T / p, else it stays with the surface's closures
+    divided by 1 - p (unbiased; alpha-clipped surfaces, T 0 or 1, make no
+    noise). Updates f and throughput in place; returns the rays' last
+    (origin, direction, t, hit)."""
+    o, d, t, hit = o.copy(), d.copy(), t.copy(), hit.copy()
+    gen = rng(seed + 7717)
+    for _ in range(MAX_TRANSPARENT_BOUNCES):
+        p = np.where(hit, np.clip(f.transparency.mean(axis=1), 0.0, 1.0), 0.0)
+        rows = np.nonzero(p > 0)[0]
+        if len(rows) == 0:
+            break
+        go = gen.random(len(rows)) < p[rows]
+        stay, rows = rows[~go], rows[go]
+        keep = (1.0 / (1.0 - p[stay]))[:, None]
+        for a in (f.albedo, f.f0, f.gloss, f.emission):
+            a[stay] *= keep
+        f.white[stay] *= keep[:, 0]
+        f.transparency[stay] = 0.0
+        if len(rows) == 0:
+            break
+        throughput[rows] *= f.transparency[rows] / p[rows][:, None]
+        o[rows] = offset_origins(f.position[rows], f.gnormal[rows], d[rows])
+        when = None if time is None else time[rows]
+        tri2, t2, u2, v2 = tracer.intersect(o[rows], d[rows], np.full(len(rows), np.inf), when)
+        hit[rows] = tri2 >= 0
+        t[rows] = t2
+        if segments is not None:
+            segments.append((rows, o[rows], d[rows], np.where(tri2 >= 0, t2, np.inf),
+                             throughput[rows].copy()))
+        for a in (f.albedo, f.f0, f.gloss, f.emission, f.transparency):
+            a[rows] = 0.0
+        f.white[rows] = 0.0
+        f.emission_group[rows] = -1
+        f.material[rows] = -1
+        ok = tri2 >= 0
+        r2 = rows[ok]
+        f.shade(geometry, materials, r2, o[r2], d[r2], tri2[ok], t2[ok], u2[ok], v2[ok])
+    left = np.nonzero(hit & (f.transparency.max(axis=1) > 0))[0]
+    keep = 1.0 / np.maximum(1.0 - np.clip(f.transparency[left].mean(axis=1), 0, 1), 1e-6)
+    for a in (f.albedo, f.f0, f.gloss, f.emission):
+        a[left] *= keep[:, None]
+    f.white[left] *= keep
+    return o, d, t, hit
 
 
 def _follow_specular(geometry, materials, tracer, f: _Hits, o, d, t, hit, throughput,

@@ -40,7 +40,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..bsdf.materials import MaterialTable
+from ..shading.table import MaterialTable
 from ..camera.model import CameraModel
 from ..jit import jit
 from ..sampling import cosine_hemisphere, rng, stratified_square, to_frames
@@ -91,8 +91,7 @@ def pilot_points(camera: CameraModel, geometry: Geometry, materials: MaterialTab
     if not hit.any():
         return PilotPoints(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0))
     sh = surface_hits(geometry, o[hit], d[hit], tri[hit], t[hit], bu[hit], bv[hit])
-    cos_o = np.clip(-np.einsum("ij,ij->i", sh.normal, d[hit]), 0.0, 1.0)
-    lobes = materials.lobes(sh.material, sh.uv, cos_o)
+    lobes = materials.shade(sh, geometry).lobes
     reflectance = (lobes.diffuse + lobes.f0) @ LUMINANCE
     keep = reflectance > 0
     steps = surface_steps(sh.position, sh.geometric_normal)

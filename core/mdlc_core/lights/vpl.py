@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..bsdf.materials import MaterialTable
+from ..shading.table import LIGHT_PATH_RAY, MaterialTable
 from ..cuts.pair_terms import spot_attenuation, spread_attenuation
 from ..sampling import cone_directions, cosine_hemisphere, rng, sobol_02, to_frames
 from ..scene import LUMINANCE
@@ -239,7 +239,7 @@ def trace_vpls(lights: LightPoints, geometry: Geometry, materials: MaterialTable
                                                          t[hit][seg])
         sh = surface_hits(geometry, origin, direction, tri[hit], t[hit], u[hit], v[hit])
         cos_in = np.einsum("ij,ij->i", sh.normal, -direction)
-        albedo = materials.lobes(sh.material, sh.uv, np.clip(cos_in, 0.0, 1.0)).diffuse
+        albedo = materials.shade(sh, geometry, LIGHT_PATH_RAY).lobes.diffuse
         steps = surface_steps(sh.position, sh.geometric_normal)
         intensity = flux * albedo / np.pi
         keep = intensity @ LUMINANCE > 0

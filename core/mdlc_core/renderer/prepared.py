@@ -10,7 +10,6 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..bsdf.materials import MaterialTable
 from ..camera.model import CameraModel
 from ..camera.pixel_filter import PixelFilter
 from ..cuts import arrays
@@ -25,6 +24,7 @@ from ..lights.world import world_grid, world_light_points
 from ..sampling import stable_seed
 from ..scene import Scene
 from ..settings import METHODS, RenderSettings
+from ..shading.table import MaterialTable
 from ..trace.geometry import build_geometry
 from ..trace.tracer import Tracer
 from ..volume.emission import volume_light_points

@@ -6,7 +6,10 @@ index the result: tri_material (T,) global material id, corner_normals
 (T, 3) unit, camera/shadow/holdout masks (T,), tri_terminator (T,) the
 instance's shadow-terminator cutoff (Instance.shadow_terminator), tri_time (T,) the time
 instant a triangle exists at (-1: always), tri_group (T,) the light group
-(Scene.group_index) its emission counts in (-1: none). An instance that does not move
+(Scene.group_index) its emission counts in (-1: none); attributes (T, 3, C)
+float32 the meshes' named attributes (Mesh.attributes) side by side, channel
+ranges in attribute_channels {name: (first, width)}, zero where a mesh lacks
+one, tangents turned into world space. An instance that does not move
 is placed once; a moving one once per time instant, at its transform then.
 Geometry.placed describes each placement (Placements), so that the ray
 scenes can place one BVH per mesh by transforms (trace/tracer.py).
@@ -17,7 +20,7 @@ in the CPU cache: no Python loop runs per triangle or per instance.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -69,6 +72,8 @@ class Geometry:
     tri_group: np.ndarray
     dropped_triangles: int = 0
     placed: Placements | None = None
+    attributes: np.ndarray | None = None
+    attribute_channels: dict = field(default_factory=dict)
 
     @property
     def triangle_count(self) -> int:
@@ -199,7 +204,10 @@ class _Output:
     tri_start / vertex_start (n_instances,): each instance's first triangle
     and vertex in scene order."""
 
-    def __init__(self, n_vertices: int, n_triangles: int):
+    def __init__(self, n_vertices: int, n_triangles: int, channels: dict | None = None):
+        self.channels = channels or {}
+        width = sum(w for _, w in self.channels.values())
+        self.attributes = np.zeros((n_triangles, 3, width), np.float32)
         self.vertices = np.empty((n_vertices, 3), np.float32)
         self.triangles = np.empty((n_triangles, 3), np.int64)
         self.geometric_normals = np.empty((n_triangles, 3), np.float64)
@@ -271,6 +279,20 @@ def _write_instances(group: _MeshInstances, out: _Output, tri_start: np.ndarray,
         out.triangles[rows] = select(triangles + shift)
         out.corner_normals[rows] = _unit_float32(select(normals))
         out.uvs[rows] = select(uvs) if uvs is not None else 0.0
+        for name, (first, width) in out.channels.items():
+            values = mesh.attributes.get(name)
+            if values is None:
+                continue
+            values = np.broadcast_to(values[t0:t1], (kb, tb, 3, width))
+            if name.startswith("tangent:"):
+                turned = np.matmul(values[0, ..., :3].reshape(-1, 3).astype(np.float64)[None],
+                                   group.linear[k0:k1].transpose(0, 2, 1))
+                values = np.concatenate([turned.reshape(kb, tb, 3, 3),
+                                         np.broadcast_to(values[..., 3:], (kb, tb, 3, 1))], -1)
+            if flip:
+                values = values.copy()
+                values[mir] = values[mir][:, :, ::-1]
+            out.attributes[rows, :, first:first + width] = select(values)
         out.tri_material[rows] = select(np.take_along_axis(table[k0:k1], slots[k0:k1, t0:t1],
                                                            axis=1))
 
@@ -317,7 +339,7 @@ def build_geometry(scene: Scene, previous: tuple[Scene, Geometry] | None = None)
         return _empty_geometry(dropped)
     tri_start = np.cumsum(kept) - kept
     vertex_start = np.cumsum(n_vert) - n_vert
-    out = _Output(int(n_vert.sum()), int(kept.sum()))
+    out = _Output(int(n_vert.sum()), int(kept.sum()), attribute_channels(scene, groups))
     with np.errstate(invalid="ignore", over="ignore"):
         for g in groups:
             _write_instances(g, out, tri_start, vertex_start)
@@ -345,7 +367,22 @@ def build_geometry(scene: Scene, previous: tuple[Scene, Geometry] | None = None)
         camera_mask=flags[tri_instance, 0], shadow_mask=flags[tri_instance, 1],
         holdout_mask=flags[tri_instance, 2], tri_terminator=terminator[tri_instance],
         tri_time=inst_time[tri_instance], tri_group=group[tri_instance],
-        dropped_triangles=dropped, placed=placements_)
+        dropped_triangles=dropped, placed=placements_, attributes=out.attributes,
+        attribute_channels=out.channels)
+
+
+def attribute_channels(scene: Scene, groups) -> dict:
+    """{name: (first channel, width)} over the attributes of the placed
+    meshes, in name order."""
+    widths = {}
+    for g in groups:
+        for name, values in g.mesh.attributes.items():
+            widths[name] = max(widths.get(name, 0), values.shape[-1])
+    channels, first = {}, 0
+    for name in sorted(widths):
+        channels[name] = (first, widths[name])
+        first += widths[name]
+    return channels
 
 
 def _volume_flags(scene: Scene, placed: list[Instance]) -> tuple[np.ndarray, np.ndarray]:
@@ -404,9 +441,10 @@ def _moved_only(scene: Scene, placed: list[Instance], inst_time: np.ndarray,
             return None  # a moved instance gained or lost triangles: the rows shift
     n_vert = np.array([len(scene.meshes[i.mesh].positions) for i in placed], np.int64)
     n_vert = np.where(pl.tri_count > 0, n_vert, 0)
-    out = _Output(0, 0)
+    out = _Output(0, 0, old.attribute_channels)
     for name in vars(out):
-        setattr(out, name, getattr(old, name).copy())
+        if name != "channels":
+            setattr(out, name, getattr(old, name).copy())
     with np.errstate(invalid="ignore", over="ignore"):
         for g in groups:
             _write_instances(g, out, pl.tri_start, np.cumsum(n_vert) - n_vert)
@@ -418,7 +456,8 @@ def _moved_only(scene: Scene, placed: list[Instance], inst_time: np.ndarray,
         placed_.mirrored[g.ids] = np.linalg.det(g.linear) < 0
     return replace(old, vertices=out.vertices, triangles=out.triangles,
                    geometric_normals=out.geometric_normals, corner_normals=out.corner_normals,
-                   uvs=out.uvs, tri_material=out.tri_material, placed=placed_)
+                   uvs=out.uvs, tri_material=out.tri_material, placed=placed_,
+                   attributes=out.attributes)
 
 
 def placements(scene: Scene) -> tuple[list[Instance], np.ndarray]:

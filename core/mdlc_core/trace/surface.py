@@ -12,7 +12,9 @@ from .geometry import Geometry
 class SurfaceHits:
     """K hits: position, shading normal and geometric normal (both facing
     the ray's origin side, as Cycles shades two-sided), uv (K, 2), triangle
-    (K,), material id (K,), back (K,) whether the ray hit the back face."""
+    (K,), material id (K,), back (K,) whether the ray hit the back face,
+    bary (K, 2) the barycentrics (u, v) of corners 1 and 2, incoming (K, 3)
+    the unit direction back along the ray, distance (K,) metres."""
     position: np.ndarray
     normal: np.ndarray
     geometric_normal: np.ndarray
@@ -20,6 +22,9 @@ class SurfaceHits:
     triangle: np.ndarray
     material: np.ndarray
     back: np.ndarray
+    bary: np.ndarray | None = None
+    incoming: np.ndarray | None = None
+    distance: np.ndarray | None = None
 
 
 def surface_hits(geometry: Geometry, origins, directions, tri, t, u, v) -> SurfaceHits:
@@ -40,4 +45,6 @@ def surface_hits(geometry: Geometry, origins, directions, tri, t, u, v) -> Surfa
     ns = np.where((np.einsum("ij,ij->i", ns, directions) > 0)[:, None], ng, ns)
     uvc = geometry.uvs[tri].astype(np.float64)
     uv = w0 * uvc[:, 0] + uh * uvc[:, 1] + vh * uvc[:, 2]
-    return SurfaceHits(p, ns, ng, uv, tri, geometry.tri_material[tri], back)
+    length = np.maximum(np.linalg.norm(directions, axis=1), 1e-300)
+    return SurfaceHits(p, ns, ng, uv, tri, geometry.tri_material[tri], back,
+                       np.stack([u, v], -1), -directions / length[:, None], t * length)
