@@ -100,7 +100,8 @@ def export_mesh(me, name: str, tangents: bool = False, report=None) -> Mesh | No
 
 
 def _attributes(me, corner_of_tri, nl: int, tangents: bool, report, name: str) -> dict:
-    """Per-corner attributes (T, 3, width) float32 by Mesh.attributes' names."""
+    """Per-corner attributes (T, 3, width) float32 by Mesh.attributes' names
+    (the active render UV map is Mesh.uvs, not repeated here)."""
     out = {}
     for layer in me.uv_layers:
         uv = _get(layer.uv, "vector", nl, np.float32, 2)
@@ -136,8 +137,4 @@ def _attributes(me, corner_of_tri, nl: int, tangents: bool, report, name: str) -
             if layer == active:
                 out["tangent:"] = out[f"tangent:{layer.name}"]
         me.free_tangents()
-    if "uv:" not in out:
-        active = next((u for u in me.uv_layers if u.active_render), None)
-        if active is not None:
-            out["uv:"] = out[f"uv:{active.name}"]
     return out

@@ -13,9 +13,9 @@ from __future__ import annotations
 import numpy as np
 from mdlc_core.shading import opcodes as op
 from mdlc_core.shading.ops_color import (COLOR_MODES, MAP_RANGE_MODES, MATH_MODES, MIX_MODES,
-                                         VECTOR_MATH_MODES, VECTOR_VALUE_MODES)
+                                         VECTOR_MATH_MODES)
 from mdlc_core.shading.ops_texture import GRADIENT_MODES
-from mdlc_core.shading.program import NEEDS_BUMP, NEEDS_NORMAL, NEEDS_OBJECT
+from mdlc_core.shading.program import NEEDS_BUMP, NEEDS_INFO, NEEDS_NORMAL, NEEDS_OBJECT
 
 RAMP_SIZE = 256  # entries of a baked colour ramp (Cycles' RAMP_TABLE_SIZE)
 
@@ -141,6 +141,7 @@ def attribute_node(c, node, frame, ctx):
 
 def object_info(c, node, frame, ctx):
     loc, rnd, index = c.alloc(3), c.alloc(1), c.alloc(1)
+    c.b.needs.add(NEEDS_INFO)
     c.emit(op.IN_OBJECT_INFO, (loc.reg, rnd.reg, index.reg), [], [loc, rnd, index], pure=False)
     for s in node.outputs:
         if s.is_linked and s.name not in ("Location", "Random"):
@@ -505,13 +506,10 @@ def principled(c, node, frame, weight):
               (op.P_ROUGHNESS, "Roughness"), (op.P_IOR, "IOR"), (op.P_ALPHA, "Alpha"),
               (op.P_NORMAL, lambda: _normal_input(c, node, frame, 0)),
               (op.P_SPECULAR_LEVEL, "Specular IOR Level"), (op.P_SPECULAR_TINT, "Specular Tint"),
-              (op.P_TRANSMISSION, "Transmission Weight"), (op.P_EMISSION, "Emission Color"),
+              (op.P_EMISSION, "Emission Color"),
               (op.P_EMISSION_STRENGTH, "Emission Strength"), (op.P_COAT_WEIGHT, "Coat Weight"),
               (op.P_COAT_ROUGHNESS, "Coat Roughness"), (op.P_COAT_IOR, "Coat IOR"),
-              (op.P_COAT_TINT, "Coat Tint"), (op.P_SHEEN_WEIGHT, "Sheen Weight"),
-              (op.P_SHEEN_ROUGHNESS, "Sheen Roughness"), (op.P_SHEEN_TINT, "Sheen Tint"),
-              (op.P_SUBSURFACE, "Subsurface Weight"),
-              (op.P_COAT_NORMAL, lambda: _normal_input(c, node, frame, 0, "Coat Normal"))]
+              (op.P_COAT_TINT, "Coat Tint")]
     fields = [(o, s) for o, s in fields if callable(s) or has(s)]
     block = _block(c, node, frame, fields)
     c.emit(op.CLOSURE_PRINCIPLED, (weight.reg, block), [], [], pure=False)

@@ -333,36 +333,50 @@ def _pass_transparent(geometry, materials, tracer, f: _Hits, o, d, t, hit, throu
             break
         go = gen.random(len(rows)) < p[rows]
         stay, rows = rows[~go], rows[go]
-        keep = (1.0 / (1.0 - p[stay]))[:, None]
-        for a in (f.albedo, f.f0, f.gloss, f.emission):
-            a[stay] *= keep
-        f.white[stay] *= keep[:, 0]
+        _keep_surface(f, stay, p[stay])
         f.transparency[stay] = 0.0
         if len(rows) == 0:
             break
         throughput[rows] *= f.transparency[rows] / p[rows][:, None]
-        o[rows] = offset_origins(f.position[rows], f.gnormal[rows], d[rows])
-        when = None if time is None else time[rows]
-        tri2, t2, u2, v2 = tracer.intersect(o[rows], d[rows], np.full(len(rows), np.inf), when)
-        hit[rows] = tri2 >= 0
-        t[rows] = t2
-        if segments is not None:
-            segments.append((rows, o[rows], d[rows], np.where(tri2 >= 0, t2, np.inf),
-                             throughput[rows].copy()))
-        for a in (f.albedo, f.f0, f.gloss, f.emission, f.transparency):
-            a[rows] = 0.0
-        f.white[rows] = 0.0
-        f.emission_group[rows] = -1
-        f.material[rows] = -1
-        ok = tri2 >= 0
-        r2 = rows[ok]
-        f.shade(geometry, materials, r2, o[r2], d[r2], tri2[ok], t2[ok], u2[ok], v2[ok])
+        _continue(geometry, materials, tracer, f, rows, d[rows], o, d, t, hit, throughput,
+                  time, segments)
     left = np.nonzero(hit & (f.transparency.max(axis=1) > 0))[0]
-    keep = 1.0 / np.maximum(1.0 - np.clip(f.transparency[left].mean(axis=1), 0, 1), 1e-6)
-    for a in (f.albedo, f.f0, f.gloss, f.emission):
-        a[left] *= keep[:, None]
-    f.white[left] *= keep
+    _keep_surface(f, left, np.minimum(np.clip(f.transparency[left].mean(axis=1), 0, 1),
+                                      1.0 - 1e-6))
     return o, d, t, hit
+
+
+def _keep_surface(f: _Hits, rows, p) -> None:
+    """Rays `rows` stay on their surface, which they pass with probability
+    p (per row): its closures divided by 1 - p."""
+    keep = 1.0 / (1.0 - p)
+    for a in (f.albedo, f.f0, f.gloss, f.emission):
+        a[rows] *= keep[:, None]
+    f.white[rows] *= keep
+
+
+def _continue(geometry, materials, tracer, f: _Hits, rows, new_d, o, d, t, hit, throughput,
+              time, segments) -> None:
+    """Rays `rows` leave their surface along new_d: trace them, record the
+    segment, and shade what they hit in place of the surface (o, d, t,
+    hit and f updated in place)."""
+    o[rows] = offset_origins(f.position[rows], f.gnormal[rows], new_d)
+    d[rows] = new_d
+    when = None if time is None else time[rows]
+    tri2, t2, u2, v2 = tracer.intersect(o[rows], d[rows], np.full(len(rows), np.inf), when)
+    hit[rows] = tri2 >= 0
+    t[rows] = t2
+    if segments is not None:
+        segments.append((rows, o[rows], d[rows], np.where(tri2 >= 0, t2, np.inf),
+                         throughput[rows].copy()))
+    for a in (f.albedo, f.f0, f.emission, f.transparency):
+        a[rows] = 0.0
+    f.white[rows] = 0.0
+    f.emission_group[rows] = -1
+    f.material[rows] = -1
+    ok = tri2 >= 0
+    r2 = rows[ok]
+    f.shade(geometry, materials, r2, o[r2], d[r2], tri2[ok], t2[ok], u2[ok], v2[ok])
 
 
 def _follow_specular(geometry, materials, tracer, f: _Hits, o, d, t, hit, throughput,
@@ -417,21 +431,7 @@ def _follow_specular(geometry, materials, tracer, f: _Hits, o, d, t, hit, throug
             transmission_color[glass] = (1.0 - fresnel)[:, None] * f.base[rows[glass]]
         chain.bounce(rows, pass_kind, glossy_color, transmission_color)
         throughput[rows] *= factor
-        o[rows] = offset_origins(f.position[rows], f.gnormal[rows], new_d)
-        d[rows] = new_d
-        when = None if time is None else time[rows]
-        tri2, t2, u2, v2 = tracer.intersect(o[rows], d[rows], np.full(len(rows), np.inf), when)
-        hit[rows] = tri2 >= 0
-        t[rows] = t2
-        if segments is not None:
-            segments.append((rows, o[rows], d[rows], np.where(tri2 >= 0, t2, np.inf),
-                             throughput[rows].copy()))
-        f.albedo[rows] = f.f0[rows] = f.emission[rows] = 0.0
-        f.emission_group[rows] = -1
-        f.white[rows] = 0.0
-        f.material[rows] = -1
-        ok = tri2 >= 0
-        r2 = rows[ok]
-        f.shade(geometry, materials, r2, o[r2], d[r2], tri2[ok], t2[ok], u2[ok], v2[ok])
+        _continue(geometry, materials, tracer, f, rows, new_d, o, d, t, hit, throughput, time,
+                  segments)
     throughput[specular_rows()[0]] = 0.0  # still bouncing: ends black
     return o, d, t, hit

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..trace.geometry import Geometry
-from .program import NEEDS_ATTRIBUTES, NEEDS_BUMP, NEEDS_OBJECT
+from .program import NEEDS_ATTRIBUTES, NEEDS_BUMP, NEEDS_INFO, NEEDS_OBJECT
 
 BUMP_SCALE = 1e-3  # bump differential, metres per metre of ray length
 
@@ -57,10 +57,27 @@ def _frame(n: np.ndarray):
     return t1, np.cross(n, t1)
 
 
-def _texspaces(scene_meshes, mesh_index: np.ndarray):
-    """(K, 3) location and size of each placement's mesh texture space."""
-    loc, size = np.zeros((len(scene_meshes), 3)), np.ones((len(scene_meshes), 3))
-    for i, m in enumerate(scene_meshes):
+@dataclass
+class ObjectSpaces:
+    """Per placement (Geometry.placed): inverse (K, 4, 4) world to object,
+    and the texture space of its mesh, location and size (K, 3) (object
+    space; Generated = (object - (location - size)) / (2 size))."""
+    inverse: np.ndarray
+    location: np.ndarray
+    size: np.ndarray
+
+
+def object_spaces(geometry: Geometry, meshes: list) -> ObjectSpaces:
+    """The ObjectSpaces of a geometry's placements (meshes: Scene.meshes)."""
+    placed = geometry.placed
+    loc, size = _texspaces(meshes)
+    return ObjectSpaces(np.linalg.inv(placed.matrix), loc[placed.mesh], size[placed.mesh])
+
+
+def _texspaces(meshes: list):
+    """(M, 3) location and size of each mesh's texture space."""
+    loc, size = np.zeros((len(meshes), 3)), np.ones((len(meshes), 3))
+    for i, m in enumerate(meshes):
         if m.texspace is not None:
             loc[i], size[i] = m.texspace
         elif len(m.positions):
@@ -68,17 +85,18 @@ def _texspaces(scene_meshes, mesh_index: np.ndarray):
             if len(p):
                 lo, hi = p.min(axis=0), p.max(axis=0)
                 loc[i], size[i] = (lo + hi) / 2, (hi - lo) / 2
-    size = np.where(np.abs(size) < 1e-6, 1e-6, size)
-    return loc[mesh_index], size[mesh_index]
+    return loc, np.where(np.abs(size) < 1e-6, 1e-6, size)
 
 
-def point_inputs(geometry: Geometry, meshes: list, tri: np.ndarray, bary: np.ndarray,
+def point_inputs(geometry: Geometry, spaces: ObjectSpaces | None, tri: np.ndarray,
+                 bary: np.ndarray,
                  position: np.ndarray, normal: np.ndarray, gnormal: np.ndarray,
                  incoming: np.ndarray, back: np.ndarray, distance: np.ndarray,
                  needs: frozenset) -> PointInputs:
     """Inputs at K points on triangles tri (K,) with barycentrics bary
     (K, 2); normal and gnormal face `incoming` (towards the viewer);
-    distance (K,) the ray length (the bump differentials' scale)."""
+    distance (K,) the ray length (the bump differentials' scale); spaces
+    (object_spaces) when a program reads object coordinates."""
     k = len(tri)
     u, v = bary[:, :1], bary[:, 1:]
     w0 = 1.0 - u - v
@@ -87,7 +105,7 @@ def point_inputs(geometry: Geometry, meshes: list, tri: np.ndarray, bary: np.nda
     empty2 = np.zeros((k, 2, 0))
     c = 2 + (geometry.attributes.shape[-1] if geometry.attributes is not None else 0)
     attr = np.zeros((k, c))
-    if NEEDS_ATTRIBUTES in needs or c == 2:
+    if NEEDS_ATTRIBUTES in needs:
         uvc = geometry.uvs[tri].astype(np.float64)
         attr[:, :2] = w0 * uvc[:, 0] + u * uvc[:, 1] + v * uvc[:, 2]
         if c > 2:
@@ -120,13 +138,13 @@ def point_inputs(geometry: Geometry, meshes: list, tri: np.ndarray, bary: np.nda
     placed = geometry.placed
     if placed is not None and len(placed.matrix) and k:
         inst = geometry.tri_instance[tri]
-        matrix = placed.matrix[inst]
-        info[:, :3] = matrix[:, :3, 3]
-        info[:, 3] = _object_random(inst)
+        if NEEDS_INFO in needs:
+            info[:, :3] = placed.matrix[inst, :3, 3]
+            info[:, 3] = _object_random(inst)
         if NEEDS_OBJECT in needs:
-            inverse = np.linalg.inv(placed.matrix)[inst]
+            inverse = spaces.inverse[inst]
             obj = np.einsum("kij,kj->ki", inverse[:, :3, :3], position) + inverse[:, :3, 3]
-            loc, size = _texspaces(meshes, placed.mesh[inst])
+            loc, size = spaces.location[inst], spaces.size[inst]
             gen = (obj - (loc - size)) / (2.0 * size)
             if bump:
                 dobj = np.einsum("kij,ksj->ksi", inverse[:, :3, :3], dP)

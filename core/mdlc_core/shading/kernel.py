@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from ..jit import inline, jit
 from . import opcodes as op
 from .ops_color import (fresnel_dielectric_cos, hsl_to_rgb, hsv_to_rgb, map_range, math_op,
@@ -33,11 +31,21 @@ def _albedo(a_tab, b_tab, cos_o, alpha):
     x0 = min(int(x), n - 2)
     y0 = min(int(y), n - 2)
     fx, fy = x - x0, y - y0
-    a = ((a_tab[x0, y0] * (1 - fy) + a_tab[x0, y0 + 1] * fy) * (1 - fx)
-         + (a_tab[x0 + 1, y0] * (1 - fy) + a_tab[x0 + 1, y0 + 1] * fy) * fx)
-    b = ((b_tab[x0, y0] * (1 - fy) + b_tab[x0, y0 + 1] * fy) * (1 - fx)
-         + (b_tab[x0 + 1, y0] * (1 - fy) + b_tab[x0 + 1, y0 + 1] * fy) * fx)
-    return a, b
+    return _bilinear(a_tab, x0, y0, fx, fy), _bilinear(b_tab, x0, y0, fx, fy)
+
+
+@inline
+def _bilinear(tab, x0, y0, fx, fy):
+    return ((tab[x0, y0] * (1 - fy) + tab[x0, y0 + 1] * fy) * (1 - fx)
+            + (tab[x0 + 1, y0] * (1 - fy) + tab[x0 + 1, y0 + 1] * fy) * fx)
+
+
+@inline
+def _add_normal(out, k, w, x, y, z):
+    """A closure's normal, weighted, into the point's shading normal sum."""
+    out[k, op.OUT_NORMAL] += w * x
+    out[k, op.OUT_NORMAL + 1] += w * y
+    out[k, op.OUT_NORMAL + 2] += w * z
 
 
 @inline
@@ -66,19 +74,9 @@ def _rotate_euler(x, y, z, rx, ry, rz, inverse):
 
 
 @jit
-def _ramp(data, base, size, f, interpolate, extrapolate):
+def _ramp(data, base, size, f, interpolate):
     """A baked table of `size` RGBA entries at data[base:] (Cycles'
-    rgb_ramp_lookup): returns (r, g, b, a)."""
-    if extrapolate and (f < 0.0 or f > 1.0):
-        if f < 0.0:
-            i0, i1, t = 0, 1, f * (size - 1)
-        else:
-            i0, i1, t = size - 1, size - 2, (1.0 - f) * (size - 1)
-        r = data[base + 4 * i0] + (data[base + 4 * i0] - data[base + 4 * i1]) * -t
-        g = data[base + 4 * i0 + 1] + (data[base + 4 * i0 + 1] - data[base + 4 * i1 + 1]) * -t
-        b = data[base + 4 * i0 + 2] + (data[base + 4 * i0 + 2] - data[base + 4 * i1 + 2]) * -t
-        a = data[base + 4 * i0 + 3] + (data[base + 4 * i0 + 3] - data[base + 4 * i1 + 3]) * -t
-        return r, g, b, a
+    rgb_ramp_lookup, without extrapolation): returns (r, g, b, a)."""
     f = min(max(f, 0.0), 1.0) * (size - 1)
     i = min(max(int(f), 0), size - 1)
     t = f - i
@@ -223,7 +221,6 @@ def _principled(r, blk, w, ix, iy, iz, a_tab, b_tab, out, k):
         under_r = keep * (1.0 - coat + coat * max(r[blk + op.P_COAT_TINT], 0.0))
         under_g = keep * (1.0 - coat + coat * max(r[blk + op.P_COAT_TINT + 1], 0.0))
         under_b = keep * (1.0 - coat + coat * max(r[blk + op.P_COAT_TINT + 2], 0.0))
-        out[k, op.OUT_COAT] += w * coat
     dw = w * (1.0 - metal) * (1.0 - layer)
     out[k, op.OUT_DIFFUSE] += dw * br * under_r
     out[k, op.OUT_DIFFUSE + 1] += dw * bg * under_g
@@ -248,17 +245,10 @@ def _principled(r, blk, w, ix, iy, iz, a_tab, b_tab, out, k):
     out[k, op.OUT_EMISSION] += w * max(r[blk + op.P_EMISSION], 0.0) * s
     out[k, op.OUT_EMISSION + 1] += w * max(r[blk + op.P_EMISSION + 1], 0.0) * s
     out[k, op.OUT_EMISSION + 2] += w * max(r[blk + op.P_EMISSION + 2], 0.0) * s
-    out[k, op.OUT_NORMAL] += w * nx
-    out[k, op.OUT_NORMAL + 1] += w * ny
-    out[k, op.OUT_NORMAL + 2] += w * nz
+    _add_normal(out, k, w, nx, ny, nz)
     out[k, op.OUT_BASE] += w * br
     out[k, op.OUT_BASE + 1] += w * bg
     out[k, op.OUT_BASE + 2] += w * bb
-    out[k, op.OUT_IOR] += w * ior
-    out[k, op.OUT_WEIGHT] += w
-    out[k, op.OUT_TRANSMISSION] += w * min(max(r[blk + op.P_TRANSMISSION], 0.0), 1.0)
-    out[k, op.OUT_SUBSURFACE] += w * min(max(r[blk + op.P_SUBSURFACE], 0.0), 1.0)
-    out[k, op.OUT_SHEEN] += w * min(max(r[blk + op.P_SHEEN_WEIGHT], 0.0), 1.0)
 
 
 @jit
@@ -353,8 +343,6 @@ def run_programs(code, start, reg_start, registers, data, data_start, image_base
                 regs[a3] = info[k, 4]
             elif o == op.IN_RAY:
                 regs[a1] = 1.0 if (ray_flags & a2) != 0 else 0.0
-            elif o == op.IN_RAY_VALUE:
-                regs[a1] = 0.0
             elif o == op.MATH:
                 v = math_op(a1, regs[a3], regs[a4], regs[a5])
                 regs[a2] = min(max(v, 0.0), 1.0) if a6 else v
@@ -447,25 +435,9 @@ def run_programs(code, start, reg_start, registers, data, data_start, image_base
                     lo, hi = hi, lo
                 regs[a2] = min(max(regs[a3], lo), hi)
             elif o == op.RAMP:
-                x, y, z, w = _ramp(data, dbase + a4, a5, regs[a3], a6 != 0, False)
+                x, y, z, w = _ramp(data, dbase + a4, a5, regs[a3], a6 != 0)
                 regs[a1], regs[a1 + 1], regs[a1 + 2] = x, y, z
                 regs[a2] = w
-            elif o == op.CURVES_RGB:
-                lo, hi = data[dbase + a6], data[dbase + a6 + 1]
-                t = regs[a2]
-                for c in range(3):
-                    v = regs[a3 + c]
-                    f = (v - lo) / (hi - lo) if hi != lo else 0.0
-                    x, y, z, w = _ramp(data, dbase + a4, a5, f, True, True)
-                    cv = x if c == 0 else (y if c == 1 else z)
-                    regs[a1 + c] = (1.0 - t) * v + t * cv
-            elif o == op.CURVE_FLOAT:
-                lo, hi = data[dbase + a6], data[dbase + a6 + 1]
-                v = regs[a3]
-                f = (v - lo) / (hi - lo) if hi != lo else 0.0
-                x, y, z, w = _ramp(data, dbase + a4, a5, f, True, True)
-                t = regs[a2]
-                regs[a1] = (1.0 - t) * v + t * x
             elif o == op.MAPPING:
                 vx, vy, vz = regs[a3], regs[a3 + 1], regs[a3 + 2]
                 lx, ly, lz = regs[a4], regs[a4 + 1], regs[a4 + 2]
@@ -567,11 +539,7 @@ def run_programs(code, start, reg_start, registers, data, data_start, image_base
                 for c in range(3):
                     out[k, op.OUT_DIFFUSE + c] += w * max(regs[a2 + c], 0.0)
                     out[k, op.OUT_BASE + c] += w * max(regs[a2 + c], 0.0)
-                out[k, op.OUT_NORMAL] += w * x
-                out[k, op.OUT_NORMAL + 1] += w * y
-                out[k, op.OUT_NORMAL + 2] += w * z
-                out[k, op.OUT_WEIGHT] += w
-                out[k, op.OUT_IOR] += w * 1.5
+                _add_normal(out, k, w, x, y, z)
             elif o == op.CLOSURE_GLOSSY:
                 w = regs[a1]
                 rough = min(max(regs[a3], 0.0), 1.0)
@@ -589,11 +557,7 @@ def run_programs(code, start, reg_start, registers, data, data_start, image_base
                 out[k, op.OUT_WHITE] += w * lum  # F = colour: white carries its luminance
                 out[k, op.OUT_ALPHA] += w * alpha
                 out[k, op.OUT_SPEC_WEIGHT] += w
-                out[k, op.OUT_NORMAL] += w * x
-                out[k, op.OUT_NORMAL + 1] += w * y
-                out[k, op.OUT_NORMAL + 2] += w * z
-                out[k, op.OUT_WEIGHT] += w
-                out[k, op.OUT_IOR] += w * 1.5
+                _add_normal(out, k, w, x, y, z)
             elif o == op.CLOSURE_EMISSION:
                 w = regs[a1] * regs[a3]
                 for c in range(3):
@@ -608,12 +572,6 @@ def run_programs(code, start, reg_start, registers, data, data_start, image_base
                 w = regs[a1]
                 for c in range(3):
                     out[k, op.OUT_BASE + c] += w * max(regs[a2 + c], 0.0)
-                out[k, op.OUT_TRANSMISSION] += w
-                out[k, op.OUT_WEIGHT] += w
-                out[k, op.OUT_IOR] += w * (regs[a4] if o == op.CLOSURE_GLASS else 1.5)
-                x, y, z = _normalize(regs[a3 if o == op.CLOSURE_TRANSLUCENT else a5],
-                                     regs[(a3 if o == op.CLOSURE_TRANSLUCENT else a5) + 1],
-                                     regs[(a3 if o == op.CLOSURE_TRANSLUCENT else a5) + 2])
-                out[k, op.OUT_NORMAL] += w * x
-                out[k, op.OUT_NORMAL + 1] += w * y
-                out[k, op.OUT_NORMAL + 2] += w * z
+                nr = a3 if o == op.CLOSURE_TRANSLUCENT else a5
+                x, y, z = _normalize(regs[nr], regs[nr + 1], regs[nr + 2])
+                _add_normal(out, k, w, x, y, z)

@@ -24,8 +24,6 @@ IN_OBJECT = 7        # out(3), ctx: object-space position
 IN_GENERATED = 8     # out(3), ctx: the mesh's texture-space position
 IN_OBJECT_INFO = 9   # out(3) location, out2 random, out3 index: [op, loc, random, index]
 IN_RAY = 10          # out, flag: 1.0 when the batch's ray kind has the flag (RAY_*)
-IN_RAY_VALUE = 11    # out, which: ray length (0) or depths (1..)
-IN_TANGENT = 12      # out(3), channel: the UV map's tangent (world), orthogonal to N
 
 # Converters: [op, mode, out, a, b, c, ...]
 MATH = 20            # mode, out, a, b, c, clamp
@@ -44,28 +42,18 @@ GAMMA = 32           # out, color, gamma
 MAP_RANGE = 33       # mode | clamp << 4, out, value, block (from_min, from_max, to_min, to_max, steps)
 CLAMP = 34           # mode, out, value, min, max
 RAMP = 35            # out_color, out_alpha, fac, data offset, size, interpolate
-CURVES_RGB = 36      # out, fac, color, data offset, size, range offset
-CURVE_FLOAT = 37     # out, fac, value, data offset, size, range offset
 MAPPING = 38         # mode, out, vector, location, rotation, scale
-VECTOR_ROTATE = 39   # mode | invert << 4, out, vector, center, axis, angle, rotation
-VECTOR_TRANSFORM = 40  # mode, out, vector, from, to
-BLACKBODY = 41       # out, temperature
-WAVELENGTH = 42      # out, wavelength
 FRESNEL = 43         # out, ior, normal
 LAYER_WEIGHT = 44    # out_fresnel, out_facing, blend, normal
 NORMAL_MAP = 45      # space, out, color, strength, channel (tangent xyz + sign)
 BUMP = 46            # out, strength, distance | invert sign, h_c, h_x, h_y, normal
-NORMAL_DOT = 47      # out_normal, out_dot, normal_const, vector (the Normal node)
 MOVE = 48            # out, source, width
 
 # Textures
 TEX_IMAGE = 60       # out_color, out_alpha, vector, image, flags
 TEX_CHECKER = 61     # out_color, out_fac, vector, color1, color2, scale
 TEX_GRADIENT = 62    # mode, out_color, out_fac, vector
-TEX_BRICK = 63       # out_color, out_fac, vector, block (data-like register block)
 TEX_MAGIC = 64       # depth, out_color, out_fac, vector, scale, distortion
-TEX_WHITE_NOISE = 65 # dims, out_value, out_color, vector, w
-TEX_WAVE = 66        # mode, out_color, out_fac, vector, block
 
 # Closures: [op, weight, block] with the block's registers in a fixed order
 CLOSURE_PRINCIPLED = 80  # weight, block (PRINCIPLED_* offsets)
@@ -86,19 +74,13 @@ P_ALPHA = 6
 P_NORMAL = 7          # (3)
 P_SPECULAR_LEVEL = 10
 P_SPECULAR_TINT = 11  # (3)
-P_TRANSMISSION = 14
-P_EMISSION = 15       # (3)
-P_EMISSION_STRENGTH = 18
-P_COAT_WEIGHT = 19
-P_COAT_ROUGHNESS = 20
-P_COAT_IOR = 21
-P_COAT_TINT = 22      # (3)
-P_SHEEN_WEIGHT = 25
-P_SHEEN_ROUGHNESS = 26
-P_SHEEN_TINT = 27     # (3)
-P_SUBSURFACE = 30
-P_COAT_NORMAL = 31    # (3)
-PRINCIPLED_SIZE = 34
+P_EMISSION = 14       # (3)
+P_EMISSION_STRENGTH = 17
+P_COAT_WEIGHT = 18
+P_COAT_ROUGHNESS = 19
+P_COAT_IOR = 20
+P_COAT_TINT = 21      # (3)
+PRINCIPLED_SIZE = 24
 
 # Ray kinds (IN_RAY): Light Path's flags, per evaluated batch.
 RAY_CAMERA = 1
@@ -110,10 +92,9 @@ RAY_REFLECTION = 32
 RAY_TRANSMISSION = 64
 RAY_VOLUME_SCATTER = 128
 
-# Image flags (TEX_IMAGE): interpolation | extension << 2 | projection << 4 | premultiply << 6
+# Image flags (TEX_IMAGE): interpolation | extension << 2 | IMAGE_PREMULTIPLY
 INTERP_LINEAR, INTERP_CLOSEST, INTERP_CUBIC = 0, 1, 2
 EXT_REPEAT, EXT_EXTEND, EXT_CLIP, EXT_MIRROR = 0, 1, 2, 3
-PROJ_FLAT, PROJ_BOX = 0, 1
 IMAGE_PREMULTIPLY = 64
 
 # The kernel's output columns per point (closure sums, kernel.py).
@@ -128,10 +109,4 @@ OUT_HOLDOUT = 15
 OUT_NORMAL = 16       # (3) closure-weighted shading normal (normalised after)
 OUT_BASE = 19         # (3) base colour of mirrors and glass (their tint)
 OUT_GLOSSY = 22       # (3) the glossy lobe's directional albedo (Glossy Color pass)
-OUT_TRANSMISSION = 25 # transmission weight met (rough transmission is not rendered)
-OUT_IOR = 26          # closure-weighted IOR
-OUT_WEIGHT = 27       # total closure weight (normaliser of OUT_IOR and OUT_BASE)
-OUT_SUBSURFACE = 28   # subsurface weight (rendered as diffuse)
-OUT_SHEEN = 29        # sheen weight met
-OUT_COAT = 30         # coat weight met
-OUT_SIZE = 31
+OUT_SIZE = 25

@@ -16,9 +16,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import opcodes as op
+from .ops_color import MIX_MODES
 
 NEEDS_ATTRIBUTES = "attributes"
 NEEDS_OBJECT = "object"          # object-space and generated coordinates
+NEEDS_INFO = "info"              # Object Info (location, random)
 NEEDS_BUMP = "bump"              # the bump differentials
 NEEDS_NORMAL = "normal"            # a closure reads a normal other than N
 
@@ -94,8 +96,7 @@ class ProgramBuilder:
 
 
 def constant_program(base_color, texture: int, metallic: float, roughness: float,
-                     specular: float, tint, transmission: float, ior: float,
-                     emission) -> ShaderProgram:
+                     specular: float, tint, emission) -> ShaderProgram:
     """The program of a Material given as constants (scene.Material's
     fields): a Principled closure whose base colour is `base_color`, times
     the texture at the active UV map when texture >= 0. `specular` is the
@@ -111,30 +112,24 @@ def constant_program(base_color, texture: int, metallic: float, roughness: float
     regs[block + op.P_ALPHA] = 1.0
     regs[block + op.P_SPECULAR_LEVEL] = float(specular) / (2.0 * 0.04)
     regs[block + op.P_SPECULAR_TINT: block + op.P_SPECULAR_TINT + 3] = [float(c) for c in tint]
-    regs[block + op.P_TRANSMISSION] = float(transmission)
     regs[block + op.P_EMISSION: block + op.P_EMISSION + 3] = [float(c) for c in emission]
     regs[block + op.P_EMISSION_STRENGTH] = 1.0
     regs[block + op.P_COAT_IOR] = 1.5
     regs[block + op.P_COAT_TINT: block + op.P_COAT_TINT + 3] = [1.0, 1.0, 1.0]
-    regs[block + op.P_SHEEN_TINT: block + op.P_SHEEN_TINT + 3] = [1.0, 1.0, 1.0]
     regs[block + op.P_COAT_ROUGHNESS] = 0.03
-    regs[block + op.P_SHEEN_ROUGHNESS] = 0.5
     b.emit(op.IN_NORMAL, block + op.P_NORMAL, 0)
-    b.emit(op.IN_NORMAL, block + op.P_COAT_NORMAL, 0)
     if texture >= 0:
         uv = b.alloc(3)
         b.emit(op.IN_ATTR, uv, 0, b.attribute("uv:"), 2)
         color, alpha = b.alloc(3), b.alloc(1)
         b.emit(op.TEX_IMAGE, color, alpha, uv, b.image(texture), op.INTERP_LINEAR)
-        b.emit(op.MIX_COLOR, MIX_MULTIPLY_FULL, block + op.P_BASE, b.const(1.0), block + op.P_BASE,
+        b.emit(op.MIX_COLOR, MIX_MODES.index("MULTIPLY"), block + op.P_BASE, b.const(1.0), block + op.P_BASE,
                color, 0, 0)
     one = b.const(1.0)
     b.emit(op.CLOSURE_PRINCIPLED, one, block)
     b.emissive = bool(np.any(np.asarray(emission) > 0))
     return b.build()
 
-
-MIX_MULTIPLY_FULL = 2  # MIX_COLOR mode MULTIPLY (ops_color.MIX_MODES order)
 
 
 @dataclass
@@ -143,8 +138,9 @@ class ProgramTable:
     start (P + 1,) each program's first instruction, reg_start (P + 1,),
     registers (sum R,), data, image_base (P,) offset of a program's image
     indices into image_index, image_index (scene texture per program-local
-    image), attr_base (P,) / attr_index (the Geometry attribute channel
-    of each program-local attribute, -1 if no mesh has it), max_registers."""
+    image), attr_base (P,) offset of a program's attributes in the
+    concatenation of every program's `attributes` (a geometry's channels
+    for them: shading.table.MaterialTable), max_registers."""
     code: np.ndarray
     start: np.ndarray
     reg_start: np.ndarray
@@ -154,13 +150,11 @@ class ProgramTable:
     image_base: np.ndarray
     image_index: np.ndarray
     attr_base: np.ndarray
-    attr_index: np.ndarray
     max_registers: int
 
 
-def pack(programs: list[ShaderProgram], attribute_channel) -> ProgramTable:
-    """Pack programs; attribute_channel(name) -> first channel in the
-    Geometry's attribute array, or -1."""
+def pack(programs: list[ShaderProgram]) -> ProgramTable:
+    """Pack programs for the kernel."""
     code = np.concatenate([p.code for p in programs]) if programs else np.zeros((0, op.WIDTH))
     lengths = np.array([len(p.code) for p in programs], np.int64)
     regs = np.array([len(p.registers) for p in programs], np.int64)
@@ -179,7 +173,5 @@ def pack(programs: list[ShaderProgram], attribute_channel) -> ProgramTable:
         data_start=starts(data),
         image_base=starts(images)[:-1], image_index=cat(
             [np.asarray(p.images, np.int64) for p in programs] + [np.zeros(0)], np.int64),
-        attr_base=starts(attrs)[:-1], attr_index=cat(
-            [np.array([attribute_channel(a) for a in p.attributes], np.int64)
-             for p in programs] + [np.zeros(0)], np.int64),
+        attr_base=starts(attrs)[:-1],
         max_registers=int(regs.max()) if len(regs) else 1)

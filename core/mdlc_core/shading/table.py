@@ -19,9 +19,9 @@ from ..scene import Material, Scene
 from ..trace.geometry import Geometry
 from ..trace.surface import SurfaceHits
 from . import opcodes as op
-from .inputs import attribute_channel, point_inputs
+from .inputs import attribute_channel, object_spaces, point_inputs
 from .kernel import run_programs
-from .program import NEEDS_NORMAL, constant_program, pack
+from .program import NEEDS_NORMAL, NEEDS_OBJECT, constant_program, pack
 
 DEFAULT_MATERIAL = Material("(default)", np.full(3, 0.8, np.float32), specular=DEFAULT_SPECULAR)
 EYE_RAY = op.RAY_CAMERA
@@ -69,9 +69,9 @@ class MaterialTable:
         mats = list(scene.materials) + [DEFAULT_MATERIAL]
         self.programs = [m.program if m.program is not None else constant_program(
             m.base_color, m.texture, m.metallic, m.roughness, m.specular, m.specular_tint,
-            m.transmission, m.ior, m.emission) for m in mats]
-        self.table = pack(self.programs, lambda name: -1)
-        self._bound = (None, self.table.attr_index)
+            m.emission) for m in mats]
+        self.table = pack(self.programs)
+        self._bound = (None, None)
         self.pixels, self.image_meta = _pack_images(scene.textures)
         self.a_tab, self.b_tab = albedo_tables()
         metallic = np.clip([m.metallic for m in mats], 0.0, 1.0)
@@ -86,7 +86,8 @@ class MaterialTable:
         self.emissive = np.array([p.emissive for p in self.programs], bool)
         self.transparent = np.array([p.transparent for p in self.programs], bool)
         self._needs = [p.needs for p in self.programs]
-        self._regs = np.zeros(max(self.table.max_registers, 1))
+        self._perturbs = np.array([NEEDS_NORMAL in n for n in self._needs], bool)
+        self._spaces = (None, None)
 
     def _attr_index(self, geometry: Geometry) -> np.ndarray:
         """The programs' attribute channels in this geometry's attributes."""
@@ -96,6 +97,12 @@ class MaterialTable:
             self._bound = (key, np.array([attribute_channel(geometry, a) for a in names],
                                          np.int64))
         return self._bound[1]
+
+    def _object_spaces(self, geometry: Geometry):
+        """inputs.ObjectSpaces of this geometry's placements, made once per geometry."""
+        if self._spaces[0] is not geometry:
+            self._spaces = (geometry, object_spaces(geometry, self.scene.meshes))
+        return self._spaces[1]
 
     def _index(self, material: np.ndarray) -> np.ndarray:
         return np.where(material < 0, len(self.kind) - 1, material)
@@ -118,8 +125,9 @@ class MaterialTable:
         prog = self._index(np.asarray(material)).astype(np.int64)
         needs = frozenset().union(*[self._needs[i] for i in np.unique(prog)]) if len(prog) \
             else frozenset()
-        x = point_inputs(geometry, self.scene.meshes, tri, bary, position, normal,
-                         gnormal, incoming, back, distance, needs)
+        spaces = self._object_spaces(geometry) if NEEDS_OBJECT in needs else None
+        x = point_inputs(geometry, spaces, tri, bary, position, normal, gnormal, incoming, back,
+                         distance, needs)
         out = np.empty((len(prog), op.OUT_SIZE))
         t = self.table
         f64 = lambda a: np.ascontiguousarray(a, np.float64)
@@ -130,7 +138,7 @@ class MaterialTable:
                      f64(x.Ng), f64(x.I), np.ascontiguousarray(x.back, np.bool_),
                      f64(x.smooth), f64(x.attr), f64(x.dattr), f64(x.obj), f64(x.dobj),
                      f64(x.gen), f64(x.dgen), f64(x.dP), f64(x.info), int(ray),
-                     np.zeros_like(self._regs), out)
+                     np.zeros(max(t.max_registers, 1)), out)
         return out
 
     def shade(self, sh: SurfaceHits, geometry: Geometry, ray: int = EYE_RAY) -> SurfaceShading:
@@ -139,7 +147,7 @@ class MaterialTable:
                        sh.geometric_normal, sh.incoming, sh.back, sh.distance, ray)
         mat = self._index(sh.material)
         normal = sh.normal
-        perturbed = np.array([NEEDS_NORMAL in n for n in self._needs], bool)[mat]
+        perturbed = self._perturbs[mat]
         if perturbed.any():
             n = out[:, op.OUT_NORMAL:op.OUT_NORMAL + 3]
             length = np.linalg.norm(n, axis=1, keepdims=True)
